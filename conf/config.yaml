@@ -9,9 +9,17 @@ defaults:
   - gating: field_strength
   - filter: default
   - mc: default
+  # readings no robot can produce are removed before the scheme (conf/plausibility/)
+  - plausibility: default
+  # injected sensor faults (stuck, spike) after the simulation (conf/faults/); none by default
+  - faults: none
+  # what a job may use of its machine: BLAS threads, memory budget (runner settings)
+  - job: default
   - _self_
   # studies: conf/experiment/<name>.yaml (# @package _global_), e.g. experiment=paper_reproduction
   - experiment: null
+  # every job logs into its own folder (job.log), whatever the launcher
+  - override hydra/job_logging: fusion_arch
 
 # What the job does.
 #   compare (default): simulate K = mc.runs runs, run the scheme, score it, and write
@@ -21,12 +29,22 @@ defaults:
 #     paths resolve against the job's output folder).
 task: compare
 
+#   output.overwrite=true: replace an existing output.log, or a sweep folder (hydra.sweep.dir)
+#     that holds a different sweep; without it both are refused.
 output:
   dir: null
   log: sensorlog.npz
   trajectories: null
+  overwrite: false
+
+# Full tracebacks of user errors too (also: environment variable FUSION_ARCH_DEBUG=1).
+debug: false
 
 hydra:
+  # the sweep's job list and folder guard, and the summary of failed jobs (fusion_arch/sweep.py)
+  callbacks:
+    fusion_arch:
+      _target_: fusion_arch.sweep.SweepCallback
   job:
     chdir: false
   run:

@@ -2,44 +2,84 @@
 
 Layout after lightning-hydra-template: :func:`instantiate_components` holds every
 ``hydra.utils.instantiate`` call of the project, :func:`run` is a plain function of a composed
-config (tests call it through ``hydra.compose``), and :func:`main` is the thin ``@hydra.main``
-wrapper that turns user errors into a one-line message and a non-zero exit.
+config (tests call it through ``hydra.compose``), and :func:`main` is the thin entry point around
+``@hydra.main``.
+
+Errors: a :class:`~fusion_arch.errors.UserError` (bad configuration, bad log, a scheme that cannot
+run on the log, a sweep folder holding another sweep) and Hydra's own composition errors become
+one line ``fusion-arch: error: …`` and exit status 2; anything else is a bug and keeps its
+traceback. ``debug=true`` (or ``FUSION_ARCH_DEBUG=1``) shows the traceback of user errors too.
+In a sweep a failing job writes ``error.json`` into its folder and the sweep carries on; at the
+end the sweep exits with status 1 and one line naming the failed jobs (:mod:`fusion_arch.sweep`).
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
-from hydra.errors import HydraException, InstantiationException
+from hydra.errors import HydraException, InstantiationException, MissingConfigException
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from fusion_arch.config_checks import (
+    TASKS,
+    check_config,
+    check_filter_rate,
+    check_writable_file,
+    check_writable_folder,
+)
+from fusion_arch.errors import ConfigError, LogError, UserError, one_line
+from fusion_arch.faults import FaultInjection
 from fusion_arch.gating import CompassGate
+from fusion_arch.job_resources import (
+    MAIN_PID_VARIABLE,
+    apply_threads,
+    choose_threads,
+    parallel_jobs,
+    watch_parent,
+)
 from fusion_arch.log import SensorLog, SensorLogError
-from fusion_arch.metrics import compute_metrics, job_series, scheme_flops
-from fusion_arch.metrics.reference import reference_metrics
+from fusion_arch.memory import GIB, default_budget_bytes, estimated_bytes_per_run
 from fusion_arch.paths import CONFIG_PATH, register_resolvers
-from fusion_arch.results import export_tum, git_revision, package_versions, results_table, write_job
+from fusion_arch.pipeline import JobOutput, compare_log, compare_simulated
+from fusion_arch.plausibility import PlausibilityCheck
+from fusion_arch.results import git_revision, package_versions, write_job
 from fusion_arch.scenarios.base import Scenario
 from fusion_arch.schemes.base import FilterSettings, Scheme
 from fusion_arch.sensors.base import SensorSuite
 from fusion_arch.simulation import simulate
+from fusion_arch.sweep import SweepIncomplete, clear_job, config_hash, is_complete, write_error
 
-TASKS = ("compare", "simulate")
+__all__ = [
+    "TASKS",
+    "Components",
+    "UserError",
+    "instantiate_components",
+    "instantiate_dataset",
+    "instantiate_scheme",
+    "main",
+    "run",
+]
+
 register_resolvers()
-
-
-class UserError(Exception):
-    """An error in what the user asked for; reported as one line, exit status 2."""
+if not OmegaConf.has_resolver("console_log_level"):  # conf/hydra/job_logging/fusion_arch.yaml
+    OmegaConf.register_new_resolver(
+        "console_log_level", lambda: "WARNING" if os.environ.get("CI") else "INFO"
+    )
+logger = logging.getLogger("fusion_arch")
+PROG = "fusion-arch"
+DEBUG_VARIABLE = "FUSION_ARCH_DEBUG"
 
 
 @dataclass(frozen=True)
@@ -51,6 +91,30 @@ class Components:
     scheme: Scheme | None
     #: a recorded log to estimate instead of a simulation: (name, loader taking no arguments)
     dataset: tuple[str, Callable[[], SensorLog]] | None = None
+    plausibility: PlausibilityCheck = field(default_factory=PlausibilityCheck)
+    faults: FaultInjection = field(default_factory=FaultInjection)
+
+
+def _config_error(group: str, exc: BaseException) -> ConfigError | None:
+    """A ConfigError for a failed instantiation, or None if the failure is a bug.
+
+    A constructor that rejects its arguments raises ValueError / TypeError (or a UserError);
+    a target that does not exist is an ImportError. Anything else propagates with its traceback.
+    """
+    cause = exc.__cause__ if isinstance(exc, InstantiationException) else exc
+    if cause is None or isinstance(cause, ValueError | TypeError | ImportError | UserError):
+        return ConfigError(f"{group}: {one_line(cause or exc)}")
+    return None
+
+
+def _instantiate(group: str, node: Any, **kwargs: Any) -> Any:
+    try:
+        return hydra.utils.instantiate(node, **kwargs)
+    except (InstantiationException, ValueError, TypeError) as exc:
+        error = _config_error(group, exc)
+        if error is None:
+            raise
+        raise error from exc
 
 
 def instantiate_scheme(
@@ -59,119 +123,200 @@ def instantiate_scheme(
     gating: CompassGate,
     sensors: SensorSuite,
 ) -> Scheme:
-    """A scheme from its YAML plus the shared parts the runner injects (DESIGN §5)."""
+    """A scheme from its YAML plus the shared parts the runner injects."""
+    factory = _instantiate("scheme", scheme_cfg, _partial_=True)
     try:
-        factory = hydra.utils.instantiate(scheme_cfg, _partial_=True)
-        return factory(filter_settings=filter_settings, gating=gating, sensors=sensors)
-    except (InstantiationException, TypeError, ValueError) as exc:
-        cause = exc.__cause__ or exc
-        raise UserError(f"invalid scheme configuration: {_one_line(cause)}") from exc
+        scheme = factory(filter_settings=filter_settings, gating=gating, sensors=sensors)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"scheme: {one_line(exc)}") from exc
+    if not isinstance(scheme, Scheme):
+        raise ConfigError(
+            f"scheme._target_={scheme_cfg.get('_target_')} is not a fusion_arch Scheme"
+        )
+    return scheme
 
 
 def instantiate_dataset(dataset_cfg: DictConfig) -> tuple[str, Callable[[], SensorLog]]:
     """(name, loader) of a ``conf/dataset`` entry; the loader reads the recorded log when called."""
     spec = OmegaConf.to_container(dataset_cfg, resolve=True)
     name = str(spec.pop("name", "dataset"))
-    try:
-        return name, hydra.utils.instantiate(spec, _partial_=True)
-    except InstantiationException as exc:
-        raise UserError(
-            f"invalid dataset configuration: {_one_line(exc.__cause__ or exc)}"
-        ) from exc
+    return name, _instantiate("dataset", spec, _partial_=True)
 
 
 def instantiate_components(cfg: DictConfig) -> Components:
     """Build every configured object. The only place that calls ``hydra.utils.instantiate``."""
+    scenario = _instantiate("scenario", cfg.scenario)
+    sensors = _instantiate("sensors", cfg.sensors)
+    gating = _instantiate("gating", cfg.gating)
     try:
-        scenario = hydra.utils.instantiate(cfg.scenario)
-        sensors = hydra.utils.instantiate(cfg.sensors)
-        gating = hydra.utils.instantiate(cfg.gating)
         filter_settings = FilterSettings.from_config(**cfg.filter)
-    except (InstantiationException, ValueError, TypeError) as exc:
-        cause = exc.__cause__ or exc
-        raise UserError(f"invalid configuration: {_one_line(cause)}") from exc
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"filter: {one_line(exc)}") from exc
+    plausibility = (
+        _instantiate("plausibility", cfg.plausibility, _convert_="all")
+        if OmegaConf.select(cfg, "plausibility") is not None
+        else PlausibilityCheck()
+    )
+    faults = (
+        _instantiate("faults", cfg.faults, _convert_="all")
+        if OmegaConf.select(cfg, "faults") is not None
+        else FaultInjection()
+    )
     scheme = None
     if OmegaConf.select(cfg, "scheme") is not None:
         scheme = instantiate_scheme(cfg.scheme, filter_settings, gating, sensors)
     dataset = None
     if OmegaConf.select(cfg, "dataset") is not None:
         dataset = instantiate_dataset(cfg.dataset)
-    return Components(scenario, sensors, gating, filter_settings, scheme, dataset)
+    return Components(
+        scenario, sensors, gating, filter_settings, scheme, dataset, plausibility, faults
+    )
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
+def load_sensorlog(path: str) -> SensorLog:
+    """A saved SensorLog (``dataset=sensorlog dataset.path=…``); LogError if it is not one."""
+    try:
+        return SensorLog.load(Path(path).expanduser())
+    except SensorLogError:
+        raise
+    except ValueError as exc:  # numpy refuses the archive (object arrays need pickles)
+        raise LogError(f"{path}: not a fusion_arch SensorLog ({one_line(exc)})") from exc
 
 
 def _output_path(cfg: DictConfig, key: str) -> Path | None:
     value = OmegaConf.select(cfg, f"output.{key}")
     if value in (None, ""):
         return None
-    path = Path(str(value))
+    path = Path(str(value)).expanduser()
     if not path.is_absolute() and HydraConfig.initialized():
         path = Path(HydraConfig.get().runtime.output_dir) / path
     return path
 
 
 def progress(message: str) -> None:
-    """One line of progress on stderr; silent in CI (environment variable CI set)."""
-    if not os.environ.get("CI"):
-        print(f"fusion-arch: {message}", file=sys.stderr, flush=True)
+    """One line of progress: the job's log file always, stderr unless CI is set."""
+    logger.info(message)
 
 
 def _job_dir(cfg: DictConfig) -> Path | None:
     value = OmegaConf.select(cfg, "output.dir")
     if value not in (None, ""):
-        return Path(str(value))
+        return Path(str(value)).expanduser()
     if HydraConfig.initialized():
         return Path(HydraConfig.get().runtime.output_dir)
     return None
 
 
-def _simulate(cfg: DictConfig, components: Components) -> SensorLog:
-    """The job's SensorLog: the configured dataset (a recorded log) or a simulation."""
-    if components.dataset is not None:
-        name, load = components.dataset
-        try:
-            return load()
-        except (ValueError, OSError) as exc:
-            raise UserError(f"dataset {name!r}: {_one_line(exc)}") from exc
+def _hydra_cfg() -> DictConfig | None:
+    return HydraConfig.get() if HydraConfig.initialized() else None
+
+
+def _in_sweep() -> bool:
+    hydra_cfg = _hydra_cfg()
+    return hydra_cfg is not None and hydra_cfg.mode == RunMode.MULTIRUN
+
+
+def _job_info() -> dict[str, Any]:
+    hydra_cfg = _hydra_cfg()
+    if hydra_cfg is None:
+        return {"num": None, "overrides": []}
+    return {
+        "num": int(hydra_cfg.job.num) if hydra_cfg.mode == RunMode.MULTIRUN else None,
+        "overrides": [str(o) for o in hydra_cfg.overrides.task],
+        "sweep_dir": str(hydra_cfg.sweep.dir) if hydra_cfg.mode == RunMode.MULTIRUN else None,
+    }
+
+
+def _budget_bytes(cfg: DictConfig) -> int:
+    budget = OmegaConf.select(cfg, "job.memory_budget_gb")
+    if budget is not None:
+        return int(float(budget) * GIB)
+    return default_budget_bytes(parallel_jobs(_hydra_cfg()))
+
+
+def _check_rate_for_sensors(cfg: DictConfig, components: Components) -> None:
+    models = components.sensors.sensors
+    nav = models.get("encoders") or models.get("gyro")
+    if nav is None:
+        return
+    name = "encoders" if "encoders" in models else "gyro"
+    check_filter_rate(
+        float(cfg.filter.rate_hz),
+        float(nav.rate_hz),
+        f"sensors={components.sensors.name} ({name})",
+        exact=True,
+    )
+
+
+def _check_rate_for_log(cfg: DictConfig, log: SensorLog) -> None:
+    for stream in ("encoders", "gyro"):
+        if log.has(stream):
+            s = log.streams[stream]
+            rate = s.attrs.get("rate_hz")
+            if rate is None:
+                rate = (s.t.size - 1) / (s.t[-1] - s.t[0]) if s.t.size > 1 else np.inf
+            check_filter_rate(float(cfg.filter.rate_hz), float(rate), f"the log ({stream})", False)
+            return
+
+
+def _load_dataset(components: Components) -> SensorLog:
+    assert components.dataset is not None
+    name, load = components.dataset
     try:
-        return simulate(
-            components.scenario, components.sensors, runs=int(cfg.mc.runs), seed=int(cfg.mc.seed)
-        )
-    except ValueError as exc:
-        raise UserError(_one_line(exc)) from exc
+        return load()
+    except OSError as exc:
+        raise LogError(f"dataset {name!r}: {one_line(exc)}") from exc
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
     """Run one job of a composed config; return what it produced (written as in results.py)."""
-    task = cfg.get("task", "compare")
-    if task not in TASKS:
-        raise UserError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
-    if int(cfg.mc.runs) < 1:
-        raise UserError(
-            f"mc.runs must be a positive number of Monte Carlo runs, got {int(cfg.mc.runs)}"
-        )
+    check_config(cfg)
     components = instantiate_components(cfg)
-    started = time.perf_counter()
-    log = _simulate(cfg, components)
-    simulate_s = time.perf_counter() - started
-    if task == "simulate":
-        path = _output_path(cfg, "log")
-        if path is not None:
-            log.save(path)
-        return {"task": task, "log": log, "log_path": path}
-    return _compare(cfg, components, log, simulate_s)
+    if cfg.task == "simulate":
+        return _simulate_task(cfg, components)
+    return _compare(cfg, components)
 
 
-def _compare(
-    cfg: DictConfig, components: Components, log: SensorLog, simulate_s: float
-) -> dict[str, Any]:
+def _simulate_task(cfg: DictConfig, components: Components) -> dict[str, Any]:
+    path = _output_path(cfg, "log")
+    if path is not None:
+        check_writable_file("output.log", path, bool(cfg.output.get("overwrite", False)))
+    if components.dataset is not None:
+        log = _load_dataset(components)
+    else:
+        truth = components.scenario.generate_truth()
+        _check_log_fits(cfg, components, float(truth.t[-1] - truth.t[0]))
+        log = simulate(
+            components.scenario,
+            components.sensors,
+            int(cfg.mc.runs),
+            int(cfg.mc.seed),
+            truth=truth,
+        )
+    log = components.faults.apply(log)
+    if path is not None:
+        log.save(path)
+    return {"task": "simulate", "log": log, "log_path": path}
+
+
+def _check_log_fits(cfg: DictConfig, components: Components, duration_s: float) -> None:
+    """task=simulate keeps the whole log in memory: refuse one beyond the memory budget."""
+    models = components.sensors.sensors.values()
+    values = sum(float(m.rate_hz) * duration_s * m.dimension for m in models)
+    needed = int(cfg.mc.runs) * estimated_bytes_per_run(0, 0, int(values))
+    budget = _budget_bytes(cfg)
+    if needed > budget:
+        raise ConfigError(
+            f"mc.runs={int(cfg.mc.runs)} needs about {needed / GIB:.1f} GiB for one saved log,"
+            f" more than the memory budget of {budget / GIB:.1f} GiB; allowed: fewer runs, or a"
+            " larger job.memory_budget_gb"
+        )
+
+
+def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
     scheme = components.scheme
-    if scheme is None:
-        raise UserError("task=compare needs a scheme; allowed: scheme=<one of conf/scheme/*.yaml>")
-    keys = {
+    assert scheme is not None
+    return {
         "scheme": scheme.name,
         "scenario": components.dataset[0] if components.dataset else components.scenario.name,
         "sensors": components.sensors.name,
@@ -180,62 +325,103 @@ def _compare(
         "backend": components.filter_settings.backend.name,
         "seed": int(cfg.mc.seed),
     }
+
+
+def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
+    started = time.perf_counter()
+    if components.scheme is None:
+        raise ConfigError(
+            "task=compare needs a scheme; allowed: scheme=<one of conf/scheme/*.yaml>"
+        )
+    out_dir = _job_dir(cfg)
+    if out_dir is not None:
+        check_writable_folder("output.dir" if cfg.output.get("dir") else "the job folder", out_dir)
+    hashed = config_hash(cfg)
+    if out_dir is not None and _in_sweep():
+        if is_complete(out_dir, hashed, int(cfg.mc.runs)):
+            progress(f"job {_job_info()['num']}: complete in {out_dir}, skipped")
+            return {"task": "compare", "skipped": True, "results": None, "written": []}
+        clear_job(out_dir)
+    threads = choose_threads(OmegaConf.select(cfg, "job.threads"), _hydra_cfg())
+    blas = apply_threads(threads.threads)
+    keys = _keys(cfg, components)
     label = (
         f"{keys['scheme']} @ {keys['filter_rate_hz']:g} Hz on {keys['scenario']}/{keys['sensors']}"
     )
-    progress(f"{label}: {log.runs} Monte Carlo run(s)")
-    try:
-        started = time.perf_counter()
-        estimate = scheme.run(log)
-        estimate_s = time.perf_counter() - started
-        cpu = _cpu_seconds_per_sim_second(scheme, log)
-    except ValueError as exc:  # SchemeError, GatingError: the scheme cannot run on this log
-        raise UserError(_one_line(exc)) from exc
-    started = time.perf_counter()
-    metrics = (
-        compute_metrics(log, estimate)
-        if log.truth is not None
-        else reference_metrics(log, estimate)
-    )
-    metrics["cpu_s_per_sim_s"] = cpu
-    metrics["flops_per_sim_s"] = scheme_flops(estimate, log, keys["filter_rate_hz"])
-    table = results_table(keys, list(log.meta.get("run_indices", range(log.runs))), metrics)
-    series = job_series(log, estimate) if log.truth is not None else None
-    metrics_s = time.perf_counter() - started
-    out_dir = _job_dir(cfg)
-    written: list[Path] = []
-    if out_dir is not None:
-        meta = {
-            "config": OmegaConf.to_container(cfg, resolve=True),
-            "versions": package_versions(),
-            "git_revision": git_revision(),
-            "runs": log.runs,
-            "timings": {
-                "simulate_s": simulate_s,
-                "estimate_s": estimate_s,
-                "metrics_s": metrics_s,
-                "scheme": dict(estimate.timing),
-            },
-        }
-        written = write_job(out_dir, table, meta, series)
-        if OmegaConf.select(cfg, "output.trajectories") == "tum":
-            written += export_tum(out_dir, log, estimate)
+    tum_dir = out_dir if OmegaConf.select(cfg, "output.trajectories") == "tum" else None
+    if components.dataset is not None:
+        log = _load_dataset(components)
+        _check_rate_for_log(cfg, log)
+        if tum_dir is not None and log.truth is None:
+            raise ConfigError(
+                "output.trajectories=tum needs truth and this log has none; allowed: null"
+            )
+        progress(f"{label}: {log.runs} run(s) of the recorded log")
+        output = compare_log(
+            log,
+            components.scheme,
+            keys,
+            faults=components.faults,
+            plausibility=components.plausibility,
+            tum_dir=tum_dir,
+        )
+    else:
+        _check_rate_for_sensors(cfg, components)
+        progress(f"{label}: {int(cfg.mc.runs)} Monte Carlo run(s)")
+        output = compare_simulated(
+            components.scenario,
+            components.sensors,
+            components.scheme,
+            keys,
+            runs=int(cfg.mc.runs),
+            seed=int(cfg.mc.seed),
+            budget_bytes=_budget_bytes(cfg),
+            faults=components.faults,
+            plausibility=components.plausibility,
+            tum_dir=tum_dir,
+            progress=progress,
+        )
+    for note in output.notes:
+        progress(f"{label}: {note}")
+    written = _write(cfg, out_dir, output, hashed, threads.source, blas, started)
+    table = output.table
     progress(f"{label}: mean final error {table['final_err_m'].mean():.3f} m; wrote {out_dir}")
     return {
         "task": "compare",
         "results": table,
-        "estimate": estimate,
-        "log": log,
+        "estimate": output.estimate,
+        "log": output.log,
         "written": written,
     }
 
 
-def _cpu_seconds_per_sim_second(scheme: Scheme, log: SensorLog) -> float:
-    """CPU time of the scheme on one run (run 0) per simulated second (DESIGN §6)."""
-    single = log.select_runs([0])
-    started = time.process_time()
-    scheme.run(single)
-    return (time.process_time() - started) / max(single.duration, 1e-9)
+def _write(
+    cfg: DictConfig,
+    out_dir: Path | None,
+    output: JobOutput,
+    hashed: str,
+    thread_source: str,
+    blas: dict[str, Any],
+    started: float,
+) -> list[Path]:
+    if out_dir is None:
+        return []
+    meta = {
+        "config": OmegaConf.to_container(cfg, resolve=True),
+        "config_hash": hashed,
+        "job": _job_info(),
+        "versions": package_versions(),
+        "git_revision": git_revision(),
+        "runs": len(output.table),
+        "threads": {**blas, "source": thread_source},
+        "memory": output.memory,
+        "notes": output.notes,
+        "timings": {**output.timings, "total_s": time.perf_counter() - started},
+    }
+    return [
+        *output.tum_files,
+        *write_job(out_dir, output.table, meta, output.series, extra_files=output.tum_files),
+    ]
 
 
 def report(result: dict[str, Any]) -> None:
@@ -244,6 +430,8 @@ def report(result: dict[str, Any]) -> None:
         print(result["log"].summary())
         if result.get("log_path") is not None:
             print(f"saved: {result['log_path']}")
+        return
+    if result.get("skipped"):
         return
     table = result["results"]
     row = table.iloc[0]
@@ -261,19 +449,83 @@ def report(result: dict[str, Any]) -> None:
     )
 
 
+def _debug(cfg: DictConfig | None = None) -> bool:
+    if os.environ.get(DEBUG_VARIABLE, "") not in ("", "0"):
+        return True
+    if cfg is not None:
+        return OmegaConf.select(cfg, "debug", default=False) is True
+    return any(a.lstrip("+") in ("debug=true", "debug=True") for a in sys.argv[1:])
+
+
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_entry(cfg: DictConfig) -> None:
+    """One job. In a sweep a failure is recorded in the job's folder and the sweep carries on."""
+    watch_parent()
     try:
         result = run(cfg)
-    except (UserError, SensorLogError, OmegaConfBaseException, HydraException) as exc:
-        print(f"fusion-arch: error: {_one_line(exc)}", file=sys.stderr)
-        sys.exit(2)
+    except Exception as exc:
+        _record_failure(cfg, exc)
+        if _in_sweep():
+            return
+        if isinstance(exc, UserError) and not _debug(cfg):
+            print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
+            sys.exit(2)
+        raise
     report(result)
 
 
+def _record_failure(cfg: DictConfig, exc: Exception) -> None:
+    out_dir = _job_dir(cfg)
+    hashed = None
+    try:
+        hashed = config_hash(cfg)
+    except Exception:  # an unresolvable config: the marker says so without a hash
+        hashed = None
+    if out_dir is not None:
+        try:
+            write_error(out_dir, exc, _job_info(), hashed)
+        except OSError:
+            out_dir = None  # an unwritable job folder: the console line is all there is
+    if not _in_sweep():
+        return
+    where = f" (details in {out_dir / 'error.json'})" if out_dir is not None else ""
+    num = _job_info()["num"]
+    if isinstance(exc, UserError):
+        logger.error(f"job {num} failed: {one_line(exc)}{where}")
+    else:
+        logger.error(f"job {num} failed with a bug: {type(exc).__name__}: {one_line(exc)}{where}")
+    if _debug(cfg) or not isinstance(exc, UserError):
+        logger.exception("traceback of job %s", num, exc_info=exc)
+
+
+def _composition_message(exc: BaseException) -> str:
+    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file and exc.options:
+        group, _, option = str(exc.missing_cfg_file).rpartition("/")
+        if group:
+            return (
+                f"{group}={option} is not an option of {group}; allowed: {', '.join(exc.options)}"
+            )
+    return one_line(exc)
+
+
 def main() -> None:
-    """Console entry point ``fusion-arch``."""
-    _hydra_entry()
+    """Console entry point ``fusion-arch``: user errors are one line and exit status 2."""
+    os.environ.setdefault(MAIN_PID_VARIABLE, str(os.getpid()))
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises; this function reports
+    try:
+        _hydra_entry()
+    except SweepIncomplete as exc:
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
+        sys.exit(1)
+    except (UserError, HydraException, OmegaConfBaseException) as exc:
+        if _debug():
+            raise
+        cause = exc.__cause__ if isinstance(exc, HydraException) else None
+        message = _composition_message(exc)
+        if isinstance(cause, UserError):
+            message = one_line(cause)
+        print(f"{PROG}: error: {message}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

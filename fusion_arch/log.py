@@ -61,6 +61,8 @@ from typing import Any
 
 import numpy as np
 
+from fusion_arch.errors import LogError
+
 SCHEMA_VERSION = 1
 FORMAT_NAME = "fusion_arch.sensorlog"
 
@@ -89,7 +91,7 @@ SENSOR_PARAMETERS: dict[str, str] = {
 }
 
 
-class SensorLogError(ValueError):
+class SensorLogError(LogError):
     """A SensorLog (in memory or on disk) is malformed. The message is one line."""
 
 

@@ -17,7 +17,7 @@ import os
 import platform
 import subprocess
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
@@ -41,6 +41,17 @@ CONFIG_KEYS = (
     "seed",
     "run",
 )
+#: dtype of every configuration key column (the metric columns' dtypes are in the registry).
+CONFIG_KEY_DTYPES: dict[str, str] = {
+    "scheme": "string",
+    "scenario": "string",
+    "sensors": "string",
+    "gating": "string",
+    "filter_rate_hz": "float64",
+    "backend": "string",
+    "seed": "int64",
+    "run": "int64",
+}
 PACKAGES = (
     "numpy",
     "scipy",
@@ -50,7 +61,15 @@ PACKAGES = (
     "hydra-core",
     "omegaconf",
     "fusion_arch",
+    "threadpoolctl",
 )
+
+
+def results_schema() -> dict[str, str]:
+    """Column name -> dtype ("string", "float64", "int64", "bool") of results.parquet."""
+    from fusion_arch.metrics.registry import METRICS
+
+    return {**CONFIG_KEY_DTYPES, **{m.name: m.dtype for m in METRICS}}
 
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
@@ -111,16 +130,25 @@ def write_job(
     table: pd.DataFrame,
     meta: Mapping[str, Any],
     series: Mapping[str, np.ndarray] | None,
+    extra_files: Sequence[Path] = (),
 ) -> list[Path]:
-    """Write results.parquet, meta.json (and series.npz) atomically into ``out_dir``."""
+    """Write results.parquet (and series.npz), then meta.json, atomically into ``out_dir``.
+
+    ``meta.json`` comes last and lists every file of the job (``extra_files``: others already
+    written, e.g. TUM trajectories), with ``status: complete``: a job folder whose meta.json is
+    missing is incomplete, whatever else it holds.
+    """
     written = [
         atomic_write(out_dir / "results.parquet", lambda p: table.to_parquet(p, index=False))
     ]
     if series is not None:
         written.append(atomic_write(out_dir / "series.npz", lambda p: _savez(p, series)))
+    files = [p.relative_to(out_dir).as_posix() for p in [*written, *extra_files]]
     document = {
         "schema": RESULTS_SCHEMA,
+        "status": "complete",
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "files": files,
         **meta,
     }
     text = json.dumps(document, indent=2, sort_keys=True, default=_json_default)
@@ -144,18 +172,24 @@ def _json_default(value: Any) -> Any:
 def export_tum(
     out_dir: Path, log: SensorLog, estimate: Estimate, runs: int | None = None
 ) -> list[Path]:
-    """Estimate and truth of each run as TUM files (planar pose: z = 0, yaw quaternion)."""
+    """Estimate and truth of each run as TUM files (planar pose: z = 0, yaw quaternion).
+
+    Files are named by the run index of the Monte Carlo study (``log.meta["run_indices"]``), so
+    the chunks of a large job write disjoint files.
+    """
     if log.truth is None:
         raise ValueError("TUM export needs truth in the log")
     folder = out_dir / "trajectories"
     truth = pose_at(log.truth, estimate.t)
+    indices = [int(i) for i in log.meta.get("run_indices", range(estimate.runs))]
     written = []
     for r in range(estimate.runs if runs is None else min(runs, estimate.runs)):
         for tag, poses in (("estimate", estimate.pose[r]), ("truth", truth)):
             text = _tum_lines(estimate.t, poses)
             written.append(
                 atomic_write(
-                    folder / f"run_{r:04d}_{tag}.tum", lambda p, text=text: p.write_text(text)
+                    folder / f"run_{indices[r]:04d}_{tag}.tum",
+                    lambda p, text=text: p.write_text(text),
                 )
             )
     return written

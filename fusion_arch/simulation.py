@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fusion_arch.log import SensorLog
+from fusion_arch.log import SensorLog, Truth
 from fusion_arch.scenarios.base import Scenario
 from fusion_arch.sensors.base import SensorSuite
 
@@ -35,10 +35,16 @@ def simulate(
     sensors: SensorSuite,
     runs: int | Sequence[int] = 1,
     seed: int = 0,
+    truth: Truth | None = None,
 ) -> SensorLog:
-    """Generate truth once, then K runs of sensor readings; returns a log with truth attached."""
+    """Generate truth once, then K runs of sensor readings; returns a log with truth attached.
+
+    ``truth``: the scenario's truth if already generated (``scenario.generate_truth()``, common to
+    every run), so that runs simulated in chunks share one truth; generated here when None.
+    """
     indices = run_indices(runs)
-    truth = scenario.generate_truth()
+    if truth is None:
+        truth = scenario.generate_truth()
     streams, parameters, tracks = sensors.simulate(
         truth=truth,
         environment=scenario.magnetic_environment,

@@ -12,7 +12,8 @@ import pytest
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
-from fusion_arch.experiment import UserError, instantiate_components, run
+from fusion_arch.errors import ConfigError
+from fusion_arch.experiment import instantiate_components, run
 from fusion_arch.log import SensorLog
 from fusion_arch.paths import CONFIG_MODULE, config_dir
 
@@ -50,7 +51,7 @@ def test_run_simulates_and_saves(tmp_path: Path) -> None:
 
 def test_instantiate_components_reports_bad_config_in_one_line() -> None:
     cfg = _compose(["scenario.truth_rate_hz=10"])
-    with pytest.raises(UserError, match="invalid configuration") as info:
+    with pytest.raises(ConfigError, match=r"^scenario: .*truth_rate_hz .*got 10$") as info:
         instantiate_components(cfg)
     assert "\n" not in str(info.value)
 
@@ -64,7 +65,8 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path: Path) -> None:
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        "fusion-arch: error: mc.runs must be a positive number of Monte Carlo runs, got 0"
+        "fusion-arch: error: mc.runs must be a whole number of Monte Carlo runs from 1 to 1000000,"
+        " got 0"
     ]
     assert "Traceback" not in proc.stderr + proc.stdout
 

@@ -61,7 +61,7 @@ SERIES_KEYS: tuple[str, ...] = (
     "param_std_runs",
 )
 
-__all__ = ["SERIES_KEYS", "decimation_indices", "job_series"]
+__all__ = ["SERIES_KEYS", "SeriesMerger", "decimation_indices", "job_series"]
 
 
 def decimation_indices(t: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -195,3 +195,87 @@ def job_series(
         **_parameter_series(log, truth, estimate),
     }
     return {key: np.asarray(series[key], dtype=np.float64) for key in SERIES_KEYS}
+
+
+def _finite_statistics(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Count, mean and sum of squared deviations over axis 0 of the finite entries."""
+    finite = np.isfinite(values)
+    count = finite.sum(axis=0)
+    mean = finite_mean(np.moveaxis(values, 0, -1), axis=-1) if values.shape[0] else count * np.nan
+    centred = np.where(finite, values - np.where(np.isfinite(mean), mean, 0.0)[None], 0.0)
+    return count, mean, np.sum(centred**2, axis=0)
+
+
+def _merge_statistics(
+    a: tuple[np.ndarray, np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Chan, Golub & LeVeque's pairwise update of (count, mean, M2)."""
+    na, ma, sa = a
+    nb, mb, sb = b
+    n = na + nb
+    with np.errstate(invalid="ignore", divide="ignore"):
+        delta = np.where(nb > 0, np.nan_to_num(mb), 0.0) - np.where(na > 0, np.nan_to_num(ma), 0.0)
+        weight = np.where(n > 0, nb / np.maximum(n, 1), 0.0)
+        mean = np.where(na > 0, np.nan_to_num(ma), 0.0) + delta * weight
+        m2 = sa + sb + delta**2 * np.where(n > 0, na * nb / np.maximum(n, 1), 0.0)
+    return n, np.where(n > 0, mean, np.nan), m2
+
+
+class SeriesMerger:
+    """:func:`job_series` of a job whose runs were estimated in chunks.
+
+    Run-0 series come from the first chunk (it holds run 0); the means over runs (``nees_mean``,
+    ``param_mean``) and ``param_std_runs`` are merged from per-chunk counts, means and sums of
+    squares (Chan et al. 1979), equal to the one-batch values up to rounding. One chunk gives
+    exactly :func:`job_series`.
+    """
+
+    def __init__(self, decimate_hz: float = 20.0) -> None:
+        self.decimate_hz = decimate_hz
+        self.first: dict[str, np.ndarray] | None = None
+        self.runs = 0
+        self.nees: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.params: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def add(self, log: SensorLog, estimate: Estimate) -> None:
+        truth = log.truth
+        if truth is None:
+            raise ValueError("SeriesMerger needs a log with truth (simulated); this log has none")
+        if self.first is None:
+            self.first = job_series(log, estimate, self.decimate_hz)
+        self.runs += estimate.runs
+        _, nees = pose_nees(log, estimate)
+        error = estimate.parameters - _true_parameters_at(
+            log, truth, estimate.update_t, estimate.runs
+        )
+        nees_stats = _finite_statistics(nees) if nees.size else None
+        param_stats = _finite_statistics(error) if estimate.update_t.size else None
+        self.nees = _merge_or_set(self.nees, nees_stats)
+        self.params = _merge_or_set(self.params, param_stats)
+
+    def result(self) -> dict[str, np.ndarray]:
+        if self.first is None:
+            raise ValueError("SeriesMerger.result before any chunk was added")
+        series = dict(self.first)
+        if self.runs == int(series["nees_runs"]):  # one chunk: job_series as it is
+            return series
+        series["nees_runs"] = np.array(float(self.runs))
+        if self.nees is not None:
+            series["nees_mean"] = np.asarray(self.nees[1], dtype=np.float64)
+        if self.params is not None:
+            count, mean, m2 = self.params
+            series["param_mean"] = np.asarray(mean, dtype=np.float64)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                series["param_std_runs"] = np.where(
+                    count > 1, np.sqrt(m2 / np.maximum(count - 1, 1)), np.nan
+                )
+        return {key: np.asarray(series[key], dtype=np.float64) for key in SERIES_KEYS}
+
+
+def _merge_or_set(
+    current: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+    new: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    if new is None:
+        return current
+    return new if current is None else _merge_statistics(current, new)

@@ -1,4 +1,7 @@
-"""Per-run metrics of one job: the metric columns of the results table (results_format.md).
+"""Per-run metrics of one job: the score columns of the results table.
+
+The columns, their units and definitions are registered in :mod:`fusion_arch.metrics.registry`;
+this module computes them.
 
 :func:`compute_metrics` is the only place, with the rest of :mod:`fusion_arch.metrics`, that reads
 truth. Every metric is evaluated on the estimate's own time grid (truth via
@@ -22,6 +25,7 @@ from fusion_arch.estimate import Estimate
 from fusion_arch.log import SensorLog, Truth
 from fusion_arch.metrics.compass import compass_scores
 from fusion_arch.metrics.consistency import finite_mean, nis_per_dof_mean, pose_nees
+from fusion_arch.metrics.registry import SCORE_METRICS, metrics_in
 from fusion_arch.metrics.trajectory import (
     ape_translation_rmse,
     end_direction,
@@ -42,29 +46,11 @@ DIVERGENCE_NEES = 1000.0
 #: RPE segment length [m] (evo delta, delta_unit=m)
 RPE_DELTA_M = 1.0
 
-#: The trajectory metrics (the first columns of the table).
-TRAJECTORY_COLUMNS: tuple[str, ...] = (
-    "final_err_m",
-    "final_err_along_m",
-    "final_err_cross_m",
-    "ate_rmse_m",
-    "heading_rmse_deg",
-    "final_heading_err_deg",
-    "drift_pct",
-    "rpe_trans_m_per_m",
-)
-#: The metric columns compute_metrics returns, in results-table order.
-METRIC_COLUMNS: tuple[str, ...] = (
-    *TRAJECTORY_COLUMNS,
-    "nees_pose_mean",
-    "nis_mean",
-    *(f"param_err_{name}" for name in PARAMETER_NAMES),
-    "compass_accept_rate",
-    "compass_precision",
-    "compass_recall",
-    "diverged",
-    "diverged_reason",
-)
+#: The trajectory metrics (the first columns of the table; the registry's accuracy group).
+TRAJECTORY_COLUMNS: tuple[str, ...] = tuple(m.name for m in metrics_in("accuracy"))
+#: The metric columns compute_metrics returns, in results-table order (from the registry).
+METRIC_COLUMNS: tuple[str, ...] = tuple(m.name for m in SCORE_METRICS)
+_COLUMN_DTYPES = {m.name: m.dtype for m in SCORE_METRICS}
 
 __all__ = [
     "DIVERGENCE_DISTANCE_FRACTION",
@@ -184,5 +170,5 @@ def compute_metrics(log: SensorLog, estimate: Estimate) -> pd.DataFrame:
     cols["diverged"] = np.array([bool(r) for r in reasons], dtype=bool)
     cols["diverged_reason"] = np.array(reasons, dtype=object)
     frame = pd.DataFrame({name: cols[name] for name in METRIC_COLUMNS})
-    float_columns = [c for c in METRIC_COLUMNS if c not in ("diverged", "diverged_reason")]
+    float_columns = [c for c in METRIC_COLUMNS if _COLUMN_DTYPES[c] == "float64"]
     return frame.astype({c: np.float64 for c in float_columns})

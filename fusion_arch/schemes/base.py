@@ -31,6 +31,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from fusion_arch.errors import SchemeInputError
 from fusion_arch.estimate import Estimate
 from fusion_arch.filters import make_backend
 from fusion_arch.filters.base import KalmanBackend
@@ -39,7 +40,7 @@ from fusion_arch.log import SensorLog
 from fusion_arch.sensors.base import SensorSuite
 
 
-class SchemeError(ValueError):
+class SchemeError(SchemeInputError):
     """The scheme cannot run on this log or with these settings. The message is one line."""
 
 

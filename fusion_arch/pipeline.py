@@ -1,0 +1,255 @@
+"""The compare job's data path, in memory-bounded chunks of Monte Carlo runs.
+
+scenario → truth (once) → per chunk of runs: sensors → SensorLog → faults → plausibility →
+scheme → Estimate → metrics → rows. The rows of every chunk are concatenated in run order; the
+table equals the one-batch table (run r of a chunk is run r of the batch, bit for bit). Chunk
+sizes come from :class:`fusion_arch.memory.ChunkPlanner`.
+
+Cost columns (the metric registry's ``cost`` group): the scheme call of every chunk is timed with
+``time.process_time`` — the estimate's own CPU time, never a second run of the scheme.
+``cpu_s_per_sim_s`` (the on-robot cost of one run) is that time per simulated second in a job of
+one run (K = 1), NaN when K > 1; ``batch_cpu_s_per_sim_s`` is the job's total scheme time per run
+per simulated second, the cost of the batched study.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fusion_arch.estimate import Estimate
+from fusion_arch.faults import FaultInjection
+from fusion_arch.log import STREAM_COLUMNS, SensorLog, Truth
+from fusion_arch.memory import (
+    ChunkPlanner,
+    current_rss_bytes,
+    estimated_bytes_per_run,
+    peak_rss_bytes,
+    reset_peak_rss,
+)
+from fusion_arch.metrics import compute_metrics, scheme_flops
+from fusion_arch.metrics.cost import SCHEME_SIZES
+from fusion_arch.metrics.reference import reference_metrics
+from fusion_arch.metrics.registry import PLAUSIBILITY_METRICS
+from fusion_arch.metrics.series import SeriesMerger
+from fusion_arch.plausibility import PlausibilityCheck
+from fusion_arch.results import export_tum, results_table
+from fusion_arch.scenarios.base import Scenario
+from fusion_arch.schemes.base import Scheme
+from fusion_arch.sensors.base import SensorSuite
+from fusion_arch.simulation import simulate
+
+__all__ = ["ChunkedRuns", "JobOutput", "compare_log", "compare_simulated"]
+
+log_ = logging.getLogger("fusion_arch")
+
+
+@dataclass
+class JobOutput:
+    """What the compare job produced."""
+
+    table: pd.DataFrame
+    series: dict[str, np.ndarray] | None
+    #: the estimate and log when the job ran in one chunk (else None: they were not kept)
+    estimate: Estimate | None
+    log: SensorLog | None
+    timings: dict[str, float]
+    memory: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+    tum_files: list[Path] = field(default_factory=list)
+
+
+@dataclass
+class _Accumulator:
+    keys: dict[str, Any]
+    rate_hz: float
+    tum_dir: Path | None
+    tables: list[pd.DataFrame] = field(default_factory=list)
+    series: SeriesMerger | None = None
+    scheme_cpu_s: float = 0.0
+    scheme_wall_s: float = 0.0
+    metrics_s: float = 0.0
+    duration_s: float = math.nan
+    flops: float = math.nan
+    notes: list[str] = field(default_factory=list)
+    tum_files: list[Path] = field(default_factory=list)
+    last: tuple[SensorLog, Estimate] | None = None
+    chunks: int = 0
+
+
+def _modelled_flops(estimate: Estimate, log: SensorLog, rate_hz: float, notes: list[str]) -> float:
+    """The cost model's flops, or NaN (with a note) for a scheme it has no model of.
+
+    The cost model (:mod:`fusion_arch.metrics.cost`) is still keyed by scheme name, so a renamed
+    scheme (``scheme.name=my_variant``) has none; the job must not fail for a missing model.
+    """
+    if estimate.scheme not in SCHEME_SIZES:
+        notes.append(
+            f"no flop model for scheme {estimate.scheme!r} (the cost model knows"
+            f" {', '.join(SCHEME_SIZES)}): flops_per_sim_s is NaN"
+        )
+        return math.nan
+    return float(scheme_flops(estimate, log, rate_hz))
+
+
+def _process_chunk(
+    acc: _Accumulator,
+    log: SensorLog,
+    scheme: Scheme,
+    faults: FaultInjection,
+    plausibility: PlausibilityCheck,
+) -> None:
+    log = faults.apply(log)
+    log, removed = plausibility.apply(log)
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    estimate = scheme.run(log)
+    acc.scheme_cpu_s += time.process_time() - cpu0
+    acc.scheme_wall_s += time.perf_counter() - wall0
+    started = time.perf_counter()
+    metrics = (
+        compute_metrics(log, estimate)
+        if log.truth is not None
+        else reference_metrics(log, estimate)
+    )
+    for stream in STREAM_COLUMNS:
+        metrics[f"implausible_{stream}"] = removed[stream]
+    if acc.chunks == 0:
+        acc.flops = _modelled_flops(estimate, log, acc.rate_hz, acc.notes)
+        acc.duration_s = float(log.duration)
+    runs = [int(r) for r in log.meta.get("run_indices", range(log.runs))]
+    acc.tables.append(results_table(acc.keys, runs, metrics))
+    if log.truth is not None:
+        if acc.series is None:
+            acc.series = SeriesMerger()
+        acc.series.add(log, estimate)
+    if acc.tum_dir is not None:
+        acc.tum_files += export_tum(acc.tum_dir, log, estimate)
+    acc.metrics_s += time.perf_counter() - started
+    acc.chunks += 1
+    acc.last = (log, estimate)
+
+
+def _finish(acc: _Accumulator, runs: int, memory: dict[str, Any]) -> JobOutput:
+    table = pd.concat(acc.tables, ignore_index=True)
+    duration = max(acc.duration_s, 1e-9)
+    table["cpu_s_per_sim_s"] = acc.scheme_cpu_s / duration if runs == 1 else math.nan
+    table["batch_cpu_s_per_sim_s"] = acc.scheme_cpu_s / (runs * duration)
+    table["flops_per_sim_s"] = acc.flops
+    for metric in PLAUSIBILITY_METRICS:
+        table[metric.name] = table[metric.name].astype(np.int64)
+    single = acc.chunks == 1 and acc.last is not None
+    return JobOutput(
+        table=table,
+        series=None if acc.series is None else acc.series.result(),
+        estimate=acc.last[1] if single and acc.last else None,
+        log=acc.last[0] if single and acc.last else None,
+        timings={
+            "scheme_cpu_s": acc.scheme_cpu_s,
+            "estimate_s": acc.scheme_wall_s,
+            "metrics_s": acc.metrics_s,
+        },
+        memory=memory,
+        notes=acc.notes,
+        tum_files=acc.tum_files,
+    )
+
+
+def compare_log(
+    log: SensorLog,
+    scheme: Scheme,
+    keys: dict[str, Any],
+    *,
+    faults: FaultInjection,
+    plausibility: PlausibilityCheck,
+    tum_dir: Path | None = None,
+) -> JobOutput:
+    """The job on a given log (a recorded one): one chunk."""
+    acc = _Accumulator(keys=keys, rate_hz=float(keys["filter_rate_hz"]), tum_dir=tum_dir)
+    _process_chunk(acc, log, scheme, faults, plausibility)
+    return _finish(acc, log.runs, {"chunks": [log.runs]})
+
+
+@dataclass(frozen=True)
+class ChunkedRuns:
+    """How a simulated job splits its runs: the budget and the modelled bytes per run."""
+
+    runs: list[int]
+    budget_bytes: int
+    modelled_bytes_per_run: int
+
+
+def plan_runs(
+    truth: Truth, sensors: SensorSuite, filter_rate_hz: float, runs: list[int], budget_bytes: int
+) -> ChunkedRuns:
+    """The memory model's bytes per run for this scenario, sensor grade and filter rate."""
+    duration = float(truth.t[-1] - truth.t[0])
+    models = sensors.sensors
+    nav = models.get("encoders") or models.get("gyro")
+    nav_rate = float(nav.rate_hz) if nav is not None else 100.0
+    values = sum(
+        float(m.rate_hz) * duration * len(STREAM_COLUMNS[name][0]) for name, m in models.items()
+    )
+    per_run = estimated_bytes_per_run(
+        nav_steps=int(nav_rate * duration),
+        updates=int(min(filter_rate_hz, nav_rate) * duration),
+        sensor_values=int(values),
+    )
+    return ChunkedRuns(runs=runs, budget_bytes=budget_bytes, modelled_bytes_per_run=per_run)
+
+
+def compare_simulated(
+    scenario: Scenario,
+    sensors: SensorSuite,
+    scheme: Scheme,
+    keys: dict[str, Any],
+    *,
+    runs: int,
+    seed: int,
+    budget_bytes: int,
+    faults: FaultInjection,
+    plausibility: PlausibilityCheck,
+    tum_dir: Path | None = None,
+    progress: Callable[[str], None] = log_.info,
+) -> JobOutput:
+    """Simulate and estimate ``runs`` Monte Carlo runs in chunks that fit ``budget_bytes``."""
+    started = time.perf_counter()
+    truth = scenario.generate_truth()
+    plan = plan_runs(truth, sensors, float(keys["filter_rate_hz"]), list(range(runs)), budget_bytes)
+    baseline = current_rss_bytes() or 0
+    planner = ChunkPlanner(plan.runs, budget_bytes, plan.modelled_bytes_per_run, baseline)
+    acc = _Accumulator(keys=keys, rate_hz=float(keys["filter_rate_hz"]), tum_dir=tum_dir)
+    simulate_s = time.perf_counter() - started
+    chunked = not planner.fits_in_one_chunk()
+    for chunk in planner.chunks():
+        if chunked:
+            progress(
+                f"runs {chunk[0]}–{chunk[-1]} of {runs} (memory budget {budget_bytes / 2**30:.2f} GiB)"
+            )
+        measured = reset_peak_rss()
+        t0 = time.perf_counter()
+        log = simulate(scenario, sensors, runs=chunk, seed=seed, truth=truth)
+        simulate_s += time.perf_counter() - t0
+        _process_chunk(acc, log, scheme, faults, plausibility)
+        del log
+        if chunked:
+            acc.last = None  # free the chunk before the next one
+        planner.observe(len(chunk), peak_rss_bytes() if measured else None)
+    memory = {
+        "budget_bytes": int(budget_bytes),
+        "baseline_rss_bytes": int(baseline),
+        "modelled_bytes_per_run": int(plan.modelled_bytes_per_run),
+        "measured_bytes_per_run": float(planner.measured_bytes_per_run),
+        "chunks": planner.chunk_sizes,
+        "peak_rss_bytes": planner.peaks,
+    }
+    output = _finish(acc, runs, memory)
+    output.timings["simulate_s"] = simulate_s
+    return output
