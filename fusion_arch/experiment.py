@@ -323,6 +323,8 @@ def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
         "gating": components.gating.name,
         "filter_rate_hz": float(components.filter_settings.rate_hz),
         "backend": components.filter_settings.backend.name,
+        "faults": components.faults.name,
+        "plausibility": components.plausibility.name,
         "seed": int(cfg.mc.seed),
     }
 

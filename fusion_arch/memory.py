@@ -12,10 +12,11 @@ the physical memory) divided by the jobs the launcher runs at once on one machin
 
 **Chunk size.** The first chunk comes from a model of the memory one run needs,
 :func:`estimated_bytes_per_run` — bytes per navigation step, per filter update and per sensor
-value, measured on this project's schemes (waypoint_tour at 100 Hz ≈ 20 MB per run) and rounded
-up. After every chunk the job's measured peak RSS (Linux ``VmHWM``, reset before each chunk)
-corrects the model: the next chunk is sized from the larger of the modelled and the measured
-bytes per run, so a model that is too optimistic costs one chunk, not the machine.
+value, from measurements of this project's schemes (indirect_feedback on waypoint_tour at 100 Hz:
+11.5 MB per run measured, 16.9 MB modelled; paper_corridor at 10 Hz: 0.6 MB measured, 0.95 MB
+modelled). After every chunk the job's measured peak RSS (Linux ``VmHWM``, reset before each
+chunk) replaces the model: the next chunk is sized from the measured bytes per run of the
+previous chunk times :data:`MEASURED_SAFETY`, so a wrong model costs one chunk, not the machine.
 """
 
 from __future__ import annotations
@@ -42,9 +43,11 @@ __all__ = [
 DEFAULT_BUDGET_FRACTION = 0.5
 #: Memory model (bytes per run): per navigation (sensor-rate) step, per filter update and per
 #: sensor value of the log, rounded up from measurements of the six schemes.
-BYTES_PER_NAV_STEP = 400
-BYTES_PER_UPDATE = 800
-BYTES_PER_SENSOR_VALUE = 64
+BYTES_PER_NAV_STEP = 250
+BYTES_PER_UPDATE = 150
+BYTES_PER_SENSOR_VALUE = 16
+#: Safety factor on the measured bytes per run of earlier chunks.
+MEASURED_SAFETY = 1.15
 #: Headroom kept below the budget for what a chunk allocates besides its runs.
 HEADROOM = 0.8
 GIB = 1024**3
@@ -150,7 +153,11 @@ class ChunkPlanner:
 
     def runs_per_chunk(self) -> int:
         """How many runs the next chunk may hold (at least 1)."""
-        per_run = max(float(self.modelled_bytes_per_run), self.measured_bytes_per_run, 1.0)
+        if self.measured_bytes_per_run > 0:
+            per_run = MEASURED_SAFETY * self.measured_bytes_per_run
+        else:
+            per_run = float(self.modelled_bytes_per_run)
+        per_run = max(per_run, 1.0)
         return max(1, math.floor(self.available_bytes / per_run))
 
     def fits_in_one_chunk(self) -> bool:
@@ -162,8 +169,9 @@ class ChunkPlanner:
         if peak_bytes is None:
             return
         self.peaks.append(peak_bytes)
-        per_run = max(0.0, peak_bytes - self.baseline_bytes) / max(1, chunk_runs)
-        self.measured_bytes_per_run = max(self.measured_bytes_per_run, per_run)
+        self.measured_bytes_per_run = max(0.0, peak_bytes - self.baseline_bytes) / max(
+            1, chunk_runs
+        )
 
     def chunks(self) -> Iterator[list[int]]:
         """Yield the run indices of each chunk; call :meth:`observe` after processing each."""

@@ -30,7 +30,9 @@ from fusion_arch.estimate import Estimate
 from fusion_arch.log import SensorLog
 from fusion_arch.truth_sampling import pose_at
 
-RESULTS_SCHEMA = "fusion_arch.results/1"
+#: Version 2 added the config keys ``faults`` and ``plausibility``, the ``implausible_<stream>``
+#: counts and ``batch_cpu_s_per_sim_s``; ``cpu_s_per_sim_s`` became NaN in jobs of K > 1 runs.
+RESULTS_SCHEMA = "fusion_arch.results/2"
 CONFIG_KEYS = (
     "scheme",
     "scenario",
@@ -38,6 +40,8 @@ CONFIG_KEYS = (
     "gating",
     "filter_rate_hz",
     "backend",
+    "faults",
+    "plausibility",
     "seed",
     "run",
 )
@@ -49,6 +53,8 @@ CONFIG_KEY_DTYPES: dict[str, str] = {
     "gating": "string",
     "filter_rate_hz": "float64",
     "backend": "string",
+    "faults": "string",
+    "plausibility": "string",
     "seed": "int64",
     "run": "int64",
 }

@@ -27,14 +27,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fusion_arch.metrics.table import METRIC_COLUMNS
-from fusion_arch.nav.parameters import PARAMETER_NAMES
-from fusion_arch.results import CONFIG_KEYS
+from fusion_arch.metrics.registry import COST_METRICS as COST_METRIC_DEFINITIONS
+from fusion_arch.metrics.registry import metrics_in
+from fusion_arch.results import CONFIG_KEYS, results_schema
+from fusion_arch.sweep import JobRecord, job_records
 
 __all__ = [
     "CONFIG_KEYS",
     "COST_METRICS",
     "GROUP_KEYS",
+    "INPUT_METRICS",
     "MAIN_METRICS",
     "PARAMETER_METRICS",
     "Job",
@@ -52,21 +54,23 @@ __all__ = [
     "varying_study_keys",
 ]
 
-#: One summary row per combination of these keys (plus ``backend`` when a sweep varies it).
+#: One summary row per combination of these keys (plus ``backend``, ``faults`` and
+#: ``plausibility`` when a sweep varies them).
 GROUP_KEYS: tuple[str, ...] = ("scenario", "sensors", "gating", "scheme", "filter_rate_hz")
-#: Measured once per job (same value in every row of the job).
-COST_METRICS: tuple[str, ...] = ("cpu_s_per_sim_s", "flops_per_sim_s")
-#: The metrics of the summary tables, in table order.
-MAIN_METRICS: tuple[str, ...] = (
-    *(
-        name
-        for name in METRIC_COLUMNS
-        if not name.startswith("param_err_") and name not in ("diverged", "diverged_reason")
-    ),
-    *COST_METRICS,
+#: Keys added to GROUP_KEYS (after ``gating``/``scheme``) only when a sweep varies them.
+OPTIONAL_GROUP_KEYS: tuple[str, ...] = ("faults", "plausibility", "backend")
+#: Values of the optional keys for results written before they existed.
+LEGACY_KEY_VALUES = {"faults": "none", "plausibility": "none", "backend": "unknown"}
+#: Measured once per job (same value in every row of the job) — the registry's cost group.
+COST_METRICS: tuple[str, ...] = tuple(m.name for m in COST_METRIC_DEFINITIONS)
+#: The metrics of the summary tables, in table order (registry: accuracy, consistency, cost).
+MAIN_METRICS: tuple[str, ...] = tuple(
+    m.name for group in ("accuracy", "consistency", "cost") for m in metrics_in(group)
 )
 #: Estimated-minus-true sensor parameters at the end of a run (summary.csv only).
-PARAMETER_METRICS: tuple[str, ...] = tuple(f"param_err_{name}" for name in PARAMETER_NAMES)
+PARAMETER_METRICS: tuple[str, ...] = tuple(m.name for m in metrics_in("parameters"))
+#: Readings removed by the plausibility step (summary.csv only).
+INPUT_METRICS: tuple[str, ...] = tuple(m.name for m in metrics_in("inputs"))
 
 RESULTS_FILE = "results.parquet"
 META_FILE = "meta.json"
@@ -154,20 +158,47 @@ class Job:
 
 @dataclass
 class Sweep:
-    """Every run of a sweep (``runs``: the concatenated results, column ``job`` = job name)."""
+    """Every run of a sweep (``runs``: the concatenated results, column ``job`` = job name).
+
+    ``expected_jobs``: the number of jobs the sweep's job lists (``sweep.json``) name, None
+    without one; ``missing``: the jobs of those lists without usable results; ``problems``: what
+    ``--strict`` fails on (incomplete sweep, unreadable or mistyped results), each also in
+    ``notes``.
+    """
 
     root: Path
     runs: pd.DataFrame
     jobs: list[Job]
     notes: list[str] = field(default_factory=list)
     multirun: dict[str, Any] | None = None
+    expected_jobs: int | None = None
+    missing: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return self.expected_jobs is None or (
+            not self.missing and len(self.jobs) >= self.expected_jobs
+        )
+
+    def coverage(self) -> str:
+        """``19 of 42 jobs`` (or ``19 jobs`` without a job list)."""
+        if self.expected_jobs is None:
+            return f"{len(self.jobs)} jobs (the folder has no job list, sweep.json)"
+        return f"{len(self.jobs)} of {self.expected_jobs} jobs"
 
     @property
     def group_keys(self) -> tuple[str, ...]:
-        """GROUP_KEYS, plus ``backend`` after ``scheme`` if the sweep ran more than one backend."""
-        if "backend" in self.runs and self.runs["backend"].nunique(dropna=False) > 1:
-            return (*GROUP_KEYS[:4], "backend", GROUP_KEYS[4])
-        return GROUP_KEYS
+        """GROUP_KEYS, plus ``faults``/``plausibility`` after ``gating`` and ``backend`` after
+        ``scheme`` where the sweep has more than one value of them."""
+
+        def varies(key: str) -> bool:
+            return key in self.runs and self.runs[key].nunique(dropna=False) > 1
+
+        scenario, sensors, gating, scheme, rate = GROUP_KEYS
+        inputs = tuple(k for k in ("faults", "plausibility") if varies(k))
+        backend = ("backend",) if varies("backend") else ()
+        return (scenario, sensors, gating, *inputs, scheme, *backend, rate)
 
     @property
     def study_keys(self) -> tuple[str, ...]:
@@ -206,11 +237,24 @@ def _read_meta(folder: Path, name: str, notes: list[str]) -> dict[str, Any] | No
     return meta if isinstance(meta, dict) else None
 
 
-def _read_results(path: Path, name: str, notes: list[str]) -> pd.DataFrame | None:
+def _read_results(
+    path: Path, name: str, notes: list[str], problems: list[str]
+) -> pd.DataFrame | None:
     try:
         frame = pd.read_parquet(path)
     except (OSError, ValueError) as exc:
-        notes.append(f"`{name}/{RESULTS_FILE}` is unreadable and was ignored ({_one_line(exc)}).")
+        problem = f"`{name}/{RESULTS_FILE}` is unreadable and was ignored ({_one_line(exc)})."
+        notes.append(problem)
+        problems.append(problem)
+        return None
+    mistyped = schema_violations(frame)
+    if mistyped:
+        problem = (
+            f"`{name}/{RESULTS_FILE}` does not match the results schema and was ignored:"
+            f" {'; '.join(mistyped)}."
+        )
+        notes.append(problem)
+        problems.append(problem)
         return None
     missing = [c for c in (*CONFIG_KEYS[:5], "final_err_m") if c not in frame.columns]
     if missing:
@@ -222,6 +266,31 @@ def _read_results(path: Path, name: str, notes: list[str]) -> pd.DataFrame | Non
         notes.append(f"`{name}/{RESULTS_FILE}` has no rows and was ignored.")
         return None
     return frame
+
+
+_KINDS = {"float64": "fc", "int64": "iu", "bool": "b", "string": "OSU"}
+
+
+def schema_violations(frame: pd.DataFrame) -> list[str]:
+    """Columns whose dtype differs from the results schema (absent columns are not violations).
+
+    float64 columns accept integers too; a string column holds str values only; ``diverged``
+    stored as the text 'False' is refused, not read as True.
+    """
+    problems = []
+    for column, dtype in results_schema().items():
+        if column not in frame:
+            continue
+        series = frame[column]
+        kind = series.dtype.kind
+        ok = kind in _KINDS[dtype] or (dtype == "float64" and kind in "iub" and kind != "b")
+        if dtype == "string" and ok and kind == "O":
+            ok = bool(series.map(lambda v: isinstance(v, str)).all())
+        if dtype == "float64" and kind == "O":
+            ok = False
+        if not ok:
+            problems.append(f"column {column} is {series.dtype}, the schema says {dtype}")
+    return problems
 
 
 def _one_line(exc: BaseException) -> str:
@@ -240,20 +309,21 @@ def _job_config(frame: pd.DataFrame) -> dict[str, Any]:
 
 def _normalise(frame: pd.DataFrame, notes: list[str]) -> pd.DataFrame:
     frame = frame.copy()
-    for key in ("scheme", "scenario", "sensors", "gating", "backend"):
+    for key in ("scheme", "scenario", "sensors", "gating", "backend", "faults", "plausibility"):
         if key not in frame:
-            frame[key] = "unknown"
-        frame[key] = frame[key].astype(str)
+            frame[key] = LEGACY_KEY_VALUES.get(key, "unknown")
+        frame[key] = frame[key].fillna(LEGACY_KEY_VALUES.get(key, "unknown")).astype(str)
     frame["filter_rate_hz"] = pd.to_numeric(frame["filter_rate_hz"], errors="coerce").astype(float)
-    absent = [m for m in (*MAIN_METRICS, *PARAMETER_METRICS) if m not in frame]
+    numeric = (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS)
+    absent = [m for m in numeric if m not in frame]
     for metric in absent:
         frame[metric] = np.nan
     if absent:
         notes.append(f"Metric column(s) absent from every job, shown as n/a: {', '.join(absent)}.")
-    for metric in (*MAIN_METRICS, *PARAMETER_METRICS):
+    for metric in numeric:
         frame[metric] = pd.to_numeric(frame[metric], errors="coerce").astype(float)
     diverged = frame["diverged"] if "diverged" in frame else pd.Series(False, index=frame.index)
-    frame["diverged"] = diverged.fillna(False).astype(bool)
+    frame["diverged"] = diverged.astype(object).where(diverged.notna(), False).astype(bool)
     return frame
 
 
@@ -270,11 +340,61 @@ def _read_multirun(root: Path) -> dict[str, Any] | None:
     return loaded if isinstance(loaded, dict) else None
 
 
+def _manifest_records(root: Path) -> list[tuple[Path, list[JobRecord]]]:
+    """(sweep folder, its job records) for every job list (sweep.json) at or below ``root``."""
+    folders = sorted(
+        {p.parent for p in root.rglob("sweep.json") if not _is_hidden(p, root)},
+        key=lambda p: _natural_key(p.relative_to(root).as_posix()),
+    )
+    out = []
+    for folder in folders:
+        records, manifest = job_records(folder)
+        if manifest is not None and manifest.get("jobs") is not None:
+            out.append((folder, records))
+    return out
+
+
+def _duplicate_check(runs: pd.DataFrame, jobs: list[Job]) -> None:
+    """Refuse rows with the same configuration keys, seed and run (module doc)."""
+    keys = [k for k in CONFIG_KEYS if k in runs.columns]
+    duplicated = runs.duplicated(subset=keys, keep=False)
+    if not duplicated.any():
+        return
+    clash = runs[duplicated]
+    first = clash.iloc[0]
+    same = clash[(clash[keys] == first[keys]).all(axis=1)]
+    names = sorted(set(same["job"]), key=_natural_key)
+    hashes = {
+        (j.meta or {}).get("config_hash") for j in jobs if j.name in names and j.meta is not None
+    }
+    what = ", ".join(f"{k}={first[k]}" for k in keys if k not in ("run",))
+    if len(names) == 1:
+        reason = f"job {names[0]} holds run {first['run']} twice"
+    elif len(hashes) > 1:
+        reason = (
+            f"jobs {', '.join(names)} have the same configuration keys but different"
+            " configurations (an override the results table has no column for); report them"
+            " from separate folders"
+        )
+    else:
+        reason = (
+            f"jobs {', '.join(names)} are copies of one job (the folder holds a sweep twice);"
+            " remove the copies"
+        )
+    raise ReportError(
+        f"duplicate runs: {len(clash)} rows share configuration, seed and run ({what},"
+        f" run {first['run']}): {reason}"
+    )
+
+
 def load_sweep(sweep_dir: str | Path) -> Sweep:
     """Find and concatenate every job's results below ``sweep_dir``.
 
     Folders without ``results.parquet`` (``.hydra/``, failed jobs) are ignored; an unreadable
-    results file is noted and ignored. Raises :class:`ReportError` if nothing usable is found.
+    results file, or one whose column types differ from the results schema, is noted and ignored
+    (a *problem*, see :class:`Sweep`). The sweep's job lists (``sweep.json``) give the number of
+    jobs expected. Raises :class:`ReportError` if nothing usable is found or if rows repeat the
+    same configuration, seed and run (two copies of a job would narrow every interval).
     """
     root = Path(sweep_dir)
     hint = "run a sweep first (fusion-arch -m experiment=…)"
@@ -282,6 +402,7 @@ def load_sweep(sweep_dir: str | Path) -> Sweep:
         what = "is not a folder" if root.exists() else "does not exist"
         raise ReportError(f"no {RESULTS_FILE} under {root} (the path {what}); {hint}")
     notes: list[str] = []
+    problems: list[str] = []
     frames: list[pd.DataFrame] = []
     jobs: list[Job] = []
     paths = sorted(
@@ -290,17 +411,44 @@ def load_sweep(sweep_dir: str | Path) -> Sweep:
     )
     for path in paths:
         name = path.parent.relative_to(root).as_posix()
-        frame = _read_results(path, name, notes)
+        frame = _read_results(path, name, notes, problems)
         if frame is None:
             continue
         frame = frame.assign(job=name)
         frames.append(frame)
         meta = _read_meta(path.parent, name, notes)
         jobs.append(Job(path.parent, name, _job_config(frame), meta, len(frame)))
+    manifests = _manifest_records(root)
+    expected = sum(len(records) for _, records in manifests) if manifests else None
+    usable = {j.path.resolve() for j in jobs}
+    missing = []
+    for folder, records in manifests:
+        for record in records:
+            if record.folder is None or record.folder.resolve() not in usable:
+                state = "failed" if record.state == "failed" else "no results"
+                prefix = "" if folder == root else f"{folder.relative_to(root).as_posix()}/"
+                missing.append(f"{prefix}{record.label()}: {state}")
     if not frames:
         raise ReportError(f"no {RESULTS_FILE} under {root}; {hint}")
+    if missing:
+        problem = (
+            f"Incomplete sweep: {len(jobs)} of {expected} jobs have results; missing: "
+            + "; ".join(missing)
+        )
+        notes.insert(0, problem)
+        problems.insert(0, problem)
     runs = _normalise(pd.concat(frames, ignore_index=True), notes)
-    return Sweep(root=root, runs=runs, jobs=jobs, notes=notes, multirun=_read_multirun(root))
+    _duplicate_check(runs, jobs)
+    return Sweep(
+        root=root,
+        runs=runs,
+        jobs=jobs,
+        notes=notes,
+        multirun=_read_multirun(root),
+        expected_jobs=expected,
+        missing=missing,
+        problems=problems,
+    )
 
 
 def _natural_key(text: str) -> list[Any]:
@@ -340,7 +488,11 @@ def summarize(sweep: Sweep, metrics: Sequence[str] | None = None) -> pd.DataFram
     ``<metric>_mean``, ``<metric>_ci95`` (half-width of the 95 % interval, NaN for n < 2) and
     ``<metric>_n`` (finite values used). Cost metrics use one value per job.
     """
-    metrics = tuple(metrics) if metrics is not None else (*MAIN_METRICS, *PARAMETER_METRICS)
+    metrics = (
+        tuple(metrics)
+        if metrics is not None
+        else (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS)
+    )
     keys = list(sweep.group_keys)
     rows: list[dict[str, Any]] = []
     for key_values, group in sweep.runs.groupby(keys, sort=True, dropna=False):

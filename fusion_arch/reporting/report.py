@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
+from fusion_arch.metrics.registry import metrics_in
 from fusion_arch.reporting.aggregate import (
     SERIES_FILE,
     ReportError,
@@ -58,27 +59,14 @@ if TYPE_CHECKING:
 
 __all__ = ["ReportResult", "build_report", "load_benchmarks"]
 
-ACCURACY_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("final_err_m", "final error [m]"),
-    ("final_err_along_m", "along-track [m]"),
-    ("final_err_cross_m", "cross-track [m]"),
-    ("ate_rmse_m", "ATE RMSE [m]"),
-    ("heading_rmse_deg", "heading RMSE [deg]"),
-    ("final_heading_err_deg", "final heading [deg]"),
-    ("drift_pct", "drift [%]"),
-    ("rpe_trans_m_per_m", "RPE [m/m]"),
+#: (column, table header) of the report's tables, from the metric registry.
+ACCURACY_COLUMNS: tuple[tuple[str, str], ...] = tuple(
+    (m.name, m.header) for m in metrics_in("accuracy")
 )
-CONSISTENCY_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("nees_pose_mean", "pose NEES"),
-    ("nis_mean", "NIS/dof"),
-    ("compass_accept_rate", "compass accepted"),
-    ("compass_precision", "precision"),
-    ("compass_recall", "recall"),
+CONSISTENCY_COLUMNS: tuple[tuple[str, str], ...] = tuple(
+    (m.name, m.header) for m in metrics_in("consistency")
 )
-COST_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("cpu_s_per_sim_s", "CPU s per sim. s"),
-    ("flops_per_sim_s", "flops per sim. s"),
-)
+COST_COLUMNS: tuple[tuple[str, str], ...] = tuple((m.name, m.header) for m in metrics_in("cost"))
 
 
 @dataclass(frozen=True)
@@ -92,6 +80,8 @@ class ReportResult:
     figures: list[Drawn]
     skipped: list[Skipped]
     notes: list[str]
+    #: what --strict fails on: an incomplete sweep, unreadable or mistyped results
+    problems: list[str]
 
 
 # --- benchmarks ---------------------------------------------------------------------------
@@ -226,12 +216,22 @@ def _distinct(values: Any) -> str:
 def _configuration(sweep: Sweep) -> list[str]:
     runs = sweep.runs
     per_job = sorted({j.runs for j in sweep.jobs})
+    coverage = sweep.coverage() if sweep.complete else f"**incomplete: {sweep.coverage()}**"
     items = [
         f"Sweep folder: `{sweep.root}`",
-        f"Jobs: {len(sweep.jobs)}, Monte Carlo runs: {len(runs)} in total "
-        f"({_distinct(per_job)} per job)",
+        f"Jobs: {coverage}, Monte Carlo runs: {len(runs)} in total ({_distinct(per_job)} per job)",
     ]
-    for key in ("scheme", "scenario", "sensors", "gating", "filter_rate_hz", "backend", "seed"):
+    for key in (
+        "scheme",
+        "scenario",
+        "sensors",
+        "gating",
+        "faults",
+        "plausibility",
+        "filter_rate_hz",
+        "backend",
+        "seed",
+    ):
         if key in runs:
             values = runs[key].dropna().unique().tolist()
             items.append(f"{key}: {_distinct(values)}")
@@ -311,6 +311,13 @@ def _document(
     notes: list[str],
 ) -> Document:
     doc = Document(title)
+    if not sweep.complete:
+        doc.add(
+            Paragraph(
+                f"**Incomplete sweep: {sweep.coverage()}.** The tables and findings cover only"
+                " the jobs that have results; the missing ones are listed under Notes."
+            )
+        )
     doc.add(Heading(2, "Configuration"), Bullets(_configuration(sweep)))
     doc.add(
         Heading(2, "Findings"),
@@ -371,6 +378,7 @@ def build_report(
     title: str | None = None,
     figure_rate_hz: float | None = None,
     progress: Callable[[str], None] = lambda _: None,
+    warn: Callable[[str], None] = lambda _: None,
 ) -> ReportResult:
     """Aggregate ``sweep_dir`` and write the report into ``out_dir`` (created if needed)."""
     benchmarks = load_benchmarks(benchmark_json) if benchmark_json is not None else None
@@ -385,7 +393,9 @@ def build_report(
                 f"--rate {figure_rate_hz:g} is not a rate of this sweep; allowed: "
                 + ", ".join(format_number(r, 4) for r in rates)
             )
-    progress(f"read {len(sweep.jobs)} jobs ({len(sweep.runs)} runs) from {sweep.root}")
+    progress(f"read {sweep.coverage()} ({len(sweep.runs)} runs) from {sweep.root}")
+    for problem in sweep.problems:
+        warn(problem)
     summary = summarize(sweep)
     out.mkdir(parents=True, exist_ok=True)
     summary_csv = out / "summary.csv"
@@ -411,4 +421,6 @@ def build_report(
     markdown.write_text(render_markdown(doc), encoding="utf-8")
     html_path.write_text(render_html(doc, out), encoding="utf-8")
     progress(f"report: {markdown}, {html_path}")
-    return ReportResult(out, markdown, html_path, summary_csv, drawn, skipped, notes)
+    return ReportResult(
+        out, markdown, html_path, summary_csv, drawn, skipped, notes, list(sweep.problems)
+    )

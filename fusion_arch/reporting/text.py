@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from fusion_arch.metrics.registry import METRICS
 from fusion_arch.reporting.aggregate import Statistic
 
 __all__ = [
@@ -16,23 +17,9 @@ __all__ = [
     "study_label",
 ]
 
-#: Human-readable name and unit of each summary metric.
+#: Human-readable name and unit of each summary metric (from the metric registry).
 METRIC_LABELS: dict[str, tuple[str, str]] = {
-    "final_err_m": ("final position error", "m"),
-    "final_err_along_m": ("final along-track error", "m"),
-    "final_err_cross_m": ("final cross-track error", "m"),
-    "ate_rmse_m": ("ATE RMSE", "m"),
-    "heading_rmse_deg": ("heading RMSE", "deg"),
-    "final_heading_err_deg": ("final heading error", "deg"),
-    "drift_pct": ("drift", "% of distance"),
-    "rpe_trans_m_per_m": ("RPE translation", "m/m"),
-    "nees_pose_mean": ("pose NEES", ""),
-    "nis_mean": ("NIS / dof", ""),
-    "compass_accept_rate": ("compass accept rate", ""),
-    "compass_precision": ("compass precision", ""),
-    "compass_recall": ("compass recall", ""),
-    "cpu_s_per_sim_s": ("CPU time", "s per simulated s"),
-    "flops_per_sim_s": ("flops", "per simulated s"),
+    **{m.name: (m.label, m.unit) for m in METRICS},
     "diverged_fraction": ("diverged", "fraction of runs"),
 }
 

@@ -76,6 +76,8 @@ def results_frame(
             "gating": gating,
             "filter_rate_hz": float(rate),
             "backend": "numpy",
+            "faults": "none",
+            "plausibility": "default",
             "seed": seed,
             "run": np.arange(runs),
             "final_err_m": final,
@@ -95,9 +97,12 @@ def results_frame(
     frame["compass_accept_rate"] = rng.uniform(0.3, 0.4, runs) if has_filter else np.nan
     frame["compass_precision"] = rng.uniform(0.9, 1.0, runs) if has_filter else np.nan
     frame["compass_recall"] = rng.uniform(0.5, 0.6, runs) if has_filter else np.nan
+    for stream in ("encoders", "gyro", "accelerometer", "magnetometer", "compass"):
+        frame[f"implausible_{stream}"] = np.zeros(runs, dtype=np.int64)
     frame["diverged"] = False
     frame["diverged_reason"] = ""
     frame["cpu_s_per_sim_s"] = (1e-4 if not has_filter else 1e-3 * rate) * (1 + seed / 100)
+    frame["batch_cpu_s_per_sim_s"] = frame["cpu_s_per_sim_s"] / 10
     frame["flops_per_sim_s"] = 1e4 if not has_filter else 2e5 * rate
     return frame
 
@@ -145,7 +150,7 @@ def meta(scheme: str, rate: float, runs: int = RUNS) -> dict:
         "timings": {"simulate_s": 0.1, "estimate_s": 0.2, "metrics_s": 0.05, "total_s": 0.4},
         "created_utc": "2026-12-12T10:00:00+00:00",
         "runs": runs,
-        "schema": "fusion_arch.results/1",
+        "schema": "fusion_arch.results/2",
     }
 
 

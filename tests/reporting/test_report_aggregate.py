@@ -14,6 +14,7 @@ from scipy.stats import t as student_t
 from fusion_arch.reporting.aggregate import (
     COST_METRICS,
     GROUP_KEYS,
+    INPUT_METRICS,
     MAIN_METRICS,
     PARAMETER_METRICS,
     ReportError,
@@ -91,7 +92,7 @@ def test_summary_columns(tmp_path: Path) -> None:
     write_sweep(tmp_path)
     summary = summarize(load_sweep(tmp_path))
     expected = [*GROUP_KEYS, "n_runs", "n_jobs", "diverged_fraction"]
-    for metric in (*MAIN_METRICS, *PARAMETER_METRICS):
+    for metric in (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS):
         expected += [f"{metric}_mean", f"{metric}_ci95", f"{metric}_n"]
     assert list(summary.columns) == expected
     assert len(summary) == 9 and (summary["n_runs"] == RUNS).all()
@@ -111,6 +112,7 @@ def test_cost_metrics_are_reduced_over_jobs(tmp_path: Path) -> None:
     cpu = [1e-2 * 1.07, 1e-2 * 1.08]
     assert row["cpu_s_per_sim_s_mean"] == pytest.approx(np.mean(cpu))
     assert row["cpu_s_per_sim_s_ci95"] == pytest.approx(hand_ci(cpu)[1])
+    assert row["batch_cpu_s_per_sim_s_mean"] == pytest.approx(np.mean(cpu) / 10)
     assert row["flops_per_sim_s_ci95"] == 0.0
 
 
