@@ -12,7 +12,8 @@ Rules (also in the README's table of bad inputs):
 
 * ``task``: ``compare`` or ``simulate``.
 * ``mc.runs``: a whole number from 1 to :data:`MAX_RUNS` (``1.5``, ``abc``, ``true`` are refused,
-  not rounded); ``mc.seed``: a whole number from 0 to 2**63 − 1.
+  not rounded); ``mc.seed``: a whole number from 0 to 2**63 − 1; ``mc.first_run``: a whole
+  number ≥ 0.
 * ``filter.rate_hz``: a finite number of hertz from :data:`MIN_FILTER_RATE_HZ` to the navigation
   (encoder, else gyro) rate; for simulated sensors also a whole fraction of it (100 Hz sensors
   allow 1, 2, 4, 5, 10, 20, 25, 50, 100). ``filter.backend``: ``numpy`` or ``filterpy``;
@@ -112,6 +113,8 @@ def check_config(cfg: DictConfig) -> None:
     one_of("task", _select(cfg, "task"), TASKS)
     whole_number("mc.runs", _select(cfg, "mc.runs"), 1, MAX_RUNS, "Monte Carlo runs")
     whole_number("mc.seed", _select(cfg, "mc.seed"), 0, MAX_SEED, "seed")
+    if _select(cfg, "mc.first_run") is not None:
+        whole_number("mc.first_run", _select(cfg, "mc.first_run"), 0, MAX_SEED, "a run index")
     if _select(cfg, "debug") is not None:
         boolean("debug", _select(cfg, "debug"))
     if _select(cfg, "task") == "compare":

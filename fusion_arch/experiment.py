@@ -286,10 +286,11 @@ def _simulate_task(cfg: DictConfig, components: Components) -> dict[str, Any]:
     else:
         truth = components.scenario.generate_truth()
         _check_log_fits(cfg, components, float(truth.t[-1] - truth.t[0]))
+        first = int(OmegaConf.select(cfg, "mc.first_run", default=0) or 0)
         log = simulate(
             components.scenario,
             components.sensors,
-            int(cfg.mc.runs),
+            list(range(first, first + int(cfg.mc.runs))),
             int(cfg.mc.seed),
             truth=truth,
         )
@@ -378,6 +379,7 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
             runs=int(cfg.mc.runs),
             seed=int(cfg.mc.seed),
             budget_bytes=_budget_bytes(cfg),
+            first_run=int(OmegaConf.select(cfg, "mc.first_run", default=0) or 0),
             faults=components.faults,
             plausibility=components.plausibility,
             tum_dir=tum_dir,

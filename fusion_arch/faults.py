@@ -4,7 +4,8 @@ Each fault hits one stream in every run over a time window [``start_s``, ``start
 ``duration_s``] (seconds of log time, from the log's start):
 
 * ``stuck``: every sample in the window repeats the stream's last sample before the window
-  (the reading freezes; a sensor whose bus or ADC hangs);
+  (the reading freezes; a sensor whose bus or ADC hangs), or, with ``value``, reads that constant
+  in every column (a module that hangs at a stale or default value);
 * ``spike``: every sample in the window gets ``magnitude`` added to each column (a glitch; a
   window shorter than one sample period hits the one sample nearest ``start_s``).
 
@@ -21,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from fusion_arch.angles import wrap_angle
 from fusion_arch.errors import ConfigError
 from fusion_arch.log import STREAM_COLUMNS, SensorLog, Stream
 
@@ -38,17 +40,18 @@ class Fault:
     start_s: float
     duration_s: float = 0.0
     magnitude: float = 0.0
+    value: float | None = None
 
     @classmethod
     def from_config(cls, index: int, spec: Mapping[str, Any]) -> Fault:
         owner = f"faults.events[{index}]"
         if not isinstance(spec, Mapping):
             raise ConfigError(f"{owner} must be a mapping with stream, kind, start_s, got {spec!r}")
-        unknown = sorted(set(spec) - {"stream", "kind", "start_s", "duration_s", "magnitude"})
+        keys = {"stream", "kind", "start_s", "duration_s", "magnitude", "value"}
+        unknown = sorted(set(spec) - keys)
         if unknown:
             raise ConfigError(
-                f"{owner}: unknown key(s) {', '.join(unknown)}; allowed: stream, kind, start_s,"
-                " duration_s, magnitude"
+                f"{owner}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(keys))}"
             )
         stream, kind = spec.get("stream"), spec.get("kind")
         if stream not in STREAM_COLUMNS:
@@ -67,7 +70,22 @@ class Fault:
             numbers[key] = float(value)
         if kind == "spike" and numbers["magnitude"] == 0:
             raise ConfigError(f"{owner}: a spike needs a non-zero magnitude")
-        return cls(stream=str(stream), kind=str(kind), **numbers)
+        value = spec.get("value")
+        if value is not None and (
+            kind != "stuck"
+            or isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise ConfigError(
+                f"{owner}.value: a finite number, and only for kind=stuck; got {value!r}"
+            )
+        return cls(
+            stream=str(stream),
+            kind=str(kind),
+            value=None if value is None else float(value),
+            **numbers,
+        )
 
     def window(self, stream: Stream, log_start: float) -> np.ndarray:
         """Sample indices of ``stream`` inside the fault window."""
@@ -86,12 +104,17 @@ class Fault:
         values = stream.values.copy()
         if self.kind == "spike":
             values[:, index] += self.magnitude
+            if self.stream == "compass":  # a heading stays wrapped to (−π, π]
+                values[:, index] = wrap_angle(values[:, index])
         else:
-            before = index[0] - 1
-            if before < 0:
-                return stream
             lost = ~np.all(np.isfinite(stream.values[:, index]), axis=-1)[..., None]
-            values[:, index] = np.where(lost, np.nan, values[:, before : before + 1])
+            if self.value is not None:
+                held = np.full((values.shape[0], 1, values.shape[2]), self.value)
+            elif index[0] > 0:
+                held = values[:, index[0] - 1 : index[0]]
+            else:
+                return stream
+            values[:, index] = np.where(lost, np.nan, held)
         return replace(stream, values=values)
 
 

@@ -15,6 +15,19 @@ Further criteria, all optional and combined by logical AND:
                           the scheme inside its update, where ν and S are known
     minimum healthy time: after a failed magnetometer test, readings are accepted again only once
                           the tests have passed continuously for ``min_healthy_s``.
+    stuck-value test:     the compass computes its heading ψ_c from the same horizontal field
+                          the magnetometer measures, ψ_m = −atan2(B_y, B_x), so ψ_c − ψ_m stays
+                          near a per-run offset Δ (declination, mounting, compass bias; the median
+                          over the start window) wherever the field is disturbed. A reading is
+                          rejected (a) while the compass repeats one value bit for bit and ψ_m has
+                          turned by more than ε_S since that value first appeared (a hung compass
+                          while the robot turns), or (b) when |wrap(ψ_c − ψ_m − Δ)| exceeds
+                          :data:`COMPASS_FIELD_DISAGREEMENT_DEG` (a compass stuck at, or jumped to,
+                          a wrong value). The field-strength test, seeing a healthy field, can
+                          tell neither. (b) is loose because the magnetometer's residual hard iron
+                          (1 µT on a 20 µT horizontal field for mems_2012) turns ψ_m by up to ~20°
+                          against ψ_c as the robot turns; a repeated value of a noisy compass
+                          while the field turns by ε_S = 10° does not happen by chance.
 
 Accepted readings still carry the disturbances the tests cannot see (a few tenths of a degree
 from distant iron, more near a source the field-strength test misses). The gate states their
@@ -29,14 +42,19 @@ the magnetometer tests fail for that sample (nothing confirms the field is clean
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from fusion_arch.errors import ConfigError
 from fusion_arch.log import SensorLog
 
+#: [deg] (b) of the stuck-value test: the compass–field disagreement no healthy compass reaches.
+COMPASS_FIELD_DISAGREEMENT_DEG = 45.0
 
-class GatingError(ValueError):
+
+class GatingError(ConfigError):
     """The gate cannot run on this log (e.g. a magnetometer test without a magnetometer)."""
 
 
@@ -51,6 +69,7 @@ class CompassGate:
     min_healthy_s: float = 0.0
     start_window_s: float = 1.0
     residual_heading_std_deg: float = 0.5
+    stuck_compass_tolerance_deg: float | None = None
 
     def __post_init__(self) -> None:
         if self.field_strength_tolerance is not None and not self.field_strength_tolerance > 0:
@@ -70,6 +89,13 @@ class CompassGate:
             raise ValueError(
                 f"gating.residual_heading_std_deg must be >= 0 degrees, got {self.residual_heading_std_deg}"
             )
+        if self.stuck_compass_tolerance_deg is not None and not (
+            0 < self.stuck_compass_tolerance_deg < 180
+        ):
+            raise ValueError(
+                "gating.stuck_compass_tolerance_deg must lie in (0, 180) degrees or be null, got"
+                f" {self.stuck_compass_tolerance_deg}"
+            )
         if self.min_healthy_s < 0 or self.start_window_s <= 0:
             raise ValueError("gating.min_healthy_s must be >= 0 s and gating.start_window_s > 0 s")
 
@@ -81,7 +107,9 @@ class CompassGate:
     @property
     def uses_magnetometer(self) -> bool:
         return (
-            self.field_strength_tolerance is not None or self.inclination_tolerance_deg is not None
+            self.field_strength_tolerance is not None
+            or self.inclination_tolerance_deg is not None
+            or self.stuck_compass_tolerance_deg is not None
         )
 
     def check_log(self, log: SensorLog) -> None:
@@ -119,8 +147,53 @@ class CompassGate:
                 healthy &= (
                     np.abs(np.degrees(incl - start_incl[:, None])) <= self.inclination_tolerance_deg
                 )
+            if self.stuck_compass_tolerance_deg is not None:
+                healthy &= self.compass_follows_field(compass.t, compass.values[..., 0], field)
         healthy &= ok
         return compass.t, _apply_min_healthy(compass.t, healthy, self.min_healthy_s)
+
+    def compass_follows_field(
+        self, t: np.ndarray, heading: np.ndarray, field: np.ndarray
+    ) -> np.ndarray:
+        """(K, C) the stuck-value test of the module doc (False where either reading is missing)."""
+        tolerance = np.radians(float(self.stuck_compass_tolerance_deg or 0.0))
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # runs without any reading: NaN
+            field_heading = -np.arctan2(field[..., 1], field[..., 0])
+            difference = np.angle(np.exp(1j * (heading - field_heading)))
+            start = t <= t[0] + self.start_window_s if t.size else np.zeros(0, dtype=bool)
+            reference = np.where(start[None], difference, np.nan)
+            if not start.any() or np.all(np.isnan(reference)):
+                reference = difference
+            # circular median: the median of the differences around their circular mean
+            mean = np.angle(np.nanmean(np.exp(1j * reference), axis=1))
+            offset = mean + np.nanmedian(np.angle(np.exp(1j * (reference - mean[:, None]))), axis=1)
+            error = np.angle(np.exp(1j * (difference - offset[:, None])))
+            agrees = np.abs(error) <= np.radians(COMPASS_FIELD_DISAGREEMENT_DEG)
+        return agrees & ~_repeated_while_turning(heading, field_heading, tolerance)
+
+
+def _repeated_while_turning(
+    heading: np.ndarray, field_heading: np.ndarray, tolerance: float
+) -> np.ndarray:
+    """(K, C) the compass repeats its value while the field heading turned > tolerance."""
+    runs, samples = heading.shape
+    stuck = np.zeros((runs, samples), dtype=bool)
+    value = np.full(runs, np.nan)
+    field_at_value = np.full(runs, np.nan)
+    field_now = np.full(runs, np.nan)  # unwrapped field heading
+    for c in range(samples):
+        step = np.angle(np.exp(1j * (field_heading[:, c] - np.angle(np.exp(1j * field_now)))))
+        field_now = np.where(
+            np.isfinite(field_now), field_now + np.nan_to_num(step), field_heading[:, c]
+        )
+        same = heading[:, c] == value
+        new = ~same & np.isfinite(heading[:, c])
+        value = np.where(new, heading[:, c], value)
+        field_at_value = np.where(new, field_now, field_at_value)
+        with np.errstate(invalid="ignore"):
+            stuck[:, c] = same & (np.abs(field_now - field_at_value) > tolerance)
+    return stuck
 
 
 def _rate(t: np.ndarray) -> float:

@@ -13,7 +13,7 @@ the physical memory) divided by the jobs the launcher runs at once on one machin
 **Chunk size.** The first chunk comes from a model of the memory one run needs,
 :func:`estimated_bytes_per_run` — bytes per navigation step, per filter update and per sensor
 value, from measurements of this project's schemes (indirect_feedback on waypoint_tour at 100 Hz:
-11.5 MB per run measured, 16.9 MB modelled; paper_corridor at 10 Hz: 0.6 MB measured, 0.95 MB
+21–27 MB per run measured, 30 MB modelled; paper_corridor at 10 Hz: 0.6 MB measured, 1.2 MB
 modelled). After every chunk the job's measured peak RSS (Linux ``VmHWM``, reset before each
 chunk) replaces the model: the next chunk is sized from the measured bytes per run of the
 previous chunk times :data:`MEASURED_SAFETY`, so a wrong model costs one chunk, not the machine.
@@ -43,9 +43,9 @@ __all__ = [
 DEFAULT_BUDGET_FRACTION = 0.5
 #: Memory model (bytes per run): per navigation (sensor-rate) step, per filter update and per
 #: sensor value of the log, rounded up from measurements of the six schemes.
-BYTES_PER_NAV_STEP = 250
-BYTES_PER_UPDATE = 150
-BYTES_PER_SENSOR_VALUE = 16
+BYTES_PER_NAV_STEP = 200
+BYTES_PER_UPDATE = 500
+BYTES_PER_SENSOR_VALUE = 32
 #: Safety factor on the measured bytes per run of earlier chunks.
 MEASURED_SAFETY = 1.15
 #: Headroom kept below the budget for what a chunk allocates besides its runs.

@@ -214,15 +214,18 @@ def compare_simulated(
     runs: int,
     seed: int,
     budget_bytes: int,
+    first_run: int = 0,
     faults: FaultInjection,
     plausibility: PlausibilityCheck,
     tum_dir: Path | None = None,
     progress: Callable[[str], None] = log_.info,
 ) -> JobOutput:
-    """Simulate and estimate ``runs`` Monte Carlo runs in chunks that fit ``budget_bytes``."""
+    """Simulate and estimate runs ``first_run`` … ``first_run + runs − 1`` in chunks that fit
+    ``budget_bytes``."""
     started = time.perf_counter()
     truth = scenario.generate_truth()
-    plan = plan_runs(truth, sensors, float(keys["filter_rate_hz"]), list(range(runs)), budget_bytes)
+    indices = list(range(first_run, first_run + runs))
+    plan = plan_runs(truth, sensors, float(keys["filter_rate_hz"]), indices, budget_bytes)
     baseline = current_rss_bytes() or 0
     planner = ChunkPlanner(plan.runs, budget_bytes, plan.modelled_bytes_per_run, baseline)
     acc = _Accumulator(keys=keys, rate_hz=float(keys["filter_rate_hz"]), tum_dir=tum_dir)

@@ -1,6 +1,11 @@
 # @package _global_
-# Faults: wheel slip and sensor outages, every scheme at a low and a high filter rate.
+# Injected sensor faults (conf/faults/): a stuck and a spiking version of every sensor, and none,
+# on paper_corridor, every scheme at the paper's 10 Hz. 11 faults × 6 schemes = 66 jobs. The
+# plausibility checks (conf/plausibility/default.yaml) and the field-strength gate with its
+# stuck-compass test stay on, as on a robot; add plausibility=default,none to see what they catch.
+# Scenario-level faults (wheel slip, sensor outages) are the outage_study.
 defaults:
+  - override /scenario: paper_corridor
   - override /sensors: mems_2012
   - override /gating: field_strength
   - override /hydra/launcher: joblib
@@ -8,6 +13,8 @@ defaults:
 mc:
   runs: 50
   seed: 2012
+filter:
+  rate_hz: 10
 
 hydra:
   mode: MULTIRUN
@@ -15,8 +22,5 @@ hydra:
     dir: multirun/fault_study/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      scenario: slip_patch,sensor_outage
+      faults: none,encoders_stuck,encoders_spike,gyro_stuck,gyro_spike,accelerometer_stuck,accelerometer_spike,magnetometer_stuck,magnetometer_spike,compass_stuck,compass_spike
       scheme: dead_reckoning,gyrodometry,direct_prefilter,direct_filter,indirect_feedforward,indirect_feedback
-      filter.rate_hz: 1,10
-  launcher:
-    n_jobs: 2

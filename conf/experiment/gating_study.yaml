@@ -19,5 +19,3 @@ hydra:
     params:
       gating: none,field_strength,inclination,chi2,combined
       scheme: direct_prefilter,direct_filter,indirect_feedforward,indirect_feedback
-  launcher:
-    n_jobs: 2

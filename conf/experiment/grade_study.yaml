@@ -19,5 +19,3 @@ hydra:
       sensors: ideal,mems_2012,mems_modern
       scenario: umbmark_cw,umbmark_ccw
       scheme: dead_reckoning,gyrodometry,direct_prefilter,direct_filter,indirect_feedforward,indirect_feedback
-  launcher:
-    n_jobs: 2

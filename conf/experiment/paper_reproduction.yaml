@@ -22,5 +22,3 @@ hydra:
     params:
       scheme: dead_reckoning,gyrodometry,direct_prefilter,direct_filter,indirect_feedforward,indirect_feedback
       filter.rate_hz: 1,2,5,10,20,50,100
-  launcher:
-    n_jobs: 2

@@ -19,5 +19,3 @@ hydra:
       scenario: figure_eight,waypoint_tour
       scheme: dead_reckoning,gyrodometry,direct_prefilter,direct_filter,indirect_feedforward,indirect_feedback
       filter.rate_hz: 1,2,5,10,20,50,100
-  launcher:
-    n_jobs: 2

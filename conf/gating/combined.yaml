@@ -7,3 +7,6 @@ chi2_probability: 0.99
 min_healthy_s: 1.0
 start_window_s: 1.0
 residual_heading_std_deg: 0.5   # heading disturbance left in accepted readings [deg]
+# A compass whose heading stops following the magnetometer's field direction (stuck, jumped)
+# by more than this is rejected, though the field strength looks healthy (fusion_arch/gating.py).
+stuck_compass_tolerance_deg: 10.0
