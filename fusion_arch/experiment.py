@@ -138,6 +138,10 @@ def instantiate_scheme(
 
 def instantiate_dataset(dataset_cfg: DictConfig) -> tuple[str, Callable[[], SensorLog]]:
     """(name, loader) of a ``conf/dataset`` entry; the loader reads the recorded log when called."""
+    missing = sorted(OmegaConf.missing_keys(dataset_cfg))
+    if missing:
+        key = missing[0] if missing[0].startswith("dataset.") else f"dataset.{missing[0]}"
+        raise ConfigError(f"{key} is required by this dataset; allowed: {key}=<value>")
     spec = OmegaConf.to_container(dataset_cfg, resolve=True)
     name = str(spec.pop("name", "dataset"))
     return name, _instantiate("dataset", spec, _partial_=True)
@@ -266,6 +270,18 @@ def _load_dataset(components: Components) -> SensorLog:
         return load()
     except OSError as exc:
         raise LogError(f"dataset {name!r}: {one_line(exc)}") from exc
+    except Exception as exc:
+        if _is_bag_reader_error(exc):  # rosbags: the file is not a readable bag
+            raise LogError(f"dataset {name!r}: {one_line(exc)}") from exc
+        raise
+
+
+def _is_bag_reader_error(exc: BaseException) -> bool:
+    try:
+        from rosbags.highlevel import AnyReaderError
+    except ImportError:  # pragma: no cover - rosbags is a dependency
+        return False
+    return isinstance(exc, AnyReaderError)
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
@@ -471,7 +487,7 @@ def _hydra_entry(cfg: DictConfig) -> None:
         _record_failure(cfg, exc)
         if _in_sweep():
             return
-        if isinstance(exc, UserError) and not _debug(cfg):
+        if isinstance(exc, UserError | OmegaConfBaseException) and not _debug(cfg):
             print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
             sys.exit(2)
         raise
@@ -479,6 +495,13 @@ def _hydra_entry(cfg: DictConfig) -> None:
 
 
 def _record_failure(cfg: DictConfig, exc: Exception) -> None:
+    """In a sweep: error.json in the job's folder and one line on the console.
+
+    A single job (not a sweep) leaves its folder as it was: its error is the command's one line,
+    and a folder holding an earlier complete job must not be touched.
+    """
+    if not _in_sweep():
+        return
     out_dir = _job_dir(cfg)
     hashed = None
     try:
@@ -490,8 +513,6 @@ def _record_failure(cfg: DictConfig, exc: Exception) -> None:
             write_error(out_dir, exc, _job_info(), hashed)
         except OSError:
             out_dir = None  # an unwritable job folder: the console line is all there is
-    if not _in_sweep():
-        return
     where = f" (details in {out_dir / 'error.json'})" if out_dir is not None else ""
     num = _job_info()["num"]
     if isinstance(exc, UserError):
