@@ -46,6 +46,7 @@ from fusion_arch.job_resources import (
     MAIN_PID_VARIABLE,
     apply_threads,
     choose_threads,
+    launcher_memory_bytes,
     parallel_jobs,
     watch_parent,
 )
@@ -80,6 +81,8 @@ if not OmegaConf.has_resolver("console_log_level"):  # conf/hydra/job_logging/fu
 logger = logging.getLogger("fusion_arch")
 PROG = "fusion-arch"
 DEBUG_VARIABLE = "FUSION_ARCH_DEBUG"
+#: Share of the memory a launcher allocates to a job (submitit's mem_gb) its runs may use.
+LAUNCHER_MEMORY_FRACTION = 0.8
 
 
 @dataclass(frozen=True)
@@ -235,6 +238,9 @@ def _budget_bytes(cfg: DictConfig) -> int:
     budget = OmegaConf.select(cfg, "job.memory_budget_gb")
     if budget is not None:
         return int(float(budget) * GIB)
+    allocated = launcher_memory_bytes(_hydra_cfg())
+    if allocated is not None:
+        return int(LAUNCHER_MEMORY_FRACTION * allocated)
     return default_budget_bytes(parallel_jobs(_hydra_cfg()))
 
 

@@ -8,7 +8,8 @@ the cores divided by ``hydra.launcher.n_jobs`` for joblib); else every core it m
 basic launcher runs one job at a time). The choice and its source go into ``meta.json``.
 
 **Parallel jobs** (for the default memory budget, :mod:`fusion_arch.memory`): joblib's
-``n_jobs`` (−1: every core), else 1 (one job per process and allocation).
+``n_jobs`` (−1: every core), the cores over Ray's CPUs per job, else 1 (one job per process and
+allocation). A launcher that states each job's memory (submitit's ``mem_gb``) sets the budget.
 
 **Orphans.** A job running in a worker process of the sweep's own process (joblib's workers)
 watches its parent; if the parent dies (SIGKILL), the job ends at once instead of running on
@@ -30,6 +31,7 @@ __all__ = [
     "ThreadChoice",
     "apply_threads",
     "choose_threads",
+    "launcher_memory_bytes",
     "parallel_jobs",
     "watch_parent",
 ]
@@ -58,14 +60,29 @@ def _launcher(hydra_cfg: DictConfig | None) -> tuple[str, Any]:
 def parallel_jobs(hydra_cfg: DictConfig | None) -> int:
     """How many jobs of this sweep run at once on one machine (see the module doc)."""
     target, launcher = _launcher(hydra_cfg)
-    if "joblib" in target.lower() and launcher is not None:
+    if launcher is None:
+        return 1
+    if "joblib" in target.lower():
         n_jobs = OmegaConf.select(launcher, "n_jobs", default=-1)
         try:
             n = int(n_jobs)
         except (TypeError, ValueError):
             return 1
         return available_cores() if n < 0 else max(1, n)
+    if "ray" in target.lower():
+        per_job = OmegaConf.select(launcher, "ray.remote.num_cpus", default=None)
+        if isinstance(per_job, int | float) and not isinstance(per_job, bool) and per_job >= 1:
+            return max(1, available_cores() // int(per_job))
     return 1
+
+
+def launcher_memory_bytes(hydra_cfg: DictConfig | None) -> int | None:
+    """The memory the launcher gives each job (submitit's ``mem_gb``), or None."""
+    _, launcher = _launcher(hydra_cfg)
+    mem_gb = OmegaConf.select(launcher, "mem_gb", default=None) if launcher is not None else None
+    if isinstance(mem_gb, int | float) and not isinstance(mem_gb, bool) and mem_gb > 0:
+        return int(float(mem_gb) * 1024**3)
+    return None
 
 
 @dataclass(frozen=True)

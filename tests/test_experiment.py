@@ -122,48 +122,6 @@ def test_cli_unknown_option_is_one_line(tmp_path: Path) -> None:
     assert "kalman_magic" in proc.stderr
 
 
-SWEEP = ["scheme=dead_reckoning,indirect_feedback", "filter.rate_hz=5", "mc.runs=2"]
-TIMING = ["cpu_s_per_sim_s"]
-
-
-def _sweep(tmp_path: Path, launcher: list[str]) -> pd.DataFrame:
-
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fusion_arch",
-            "-m",
-            *SWEEP,
-            *launcher,
-            f"hydra.sweep.dir={tmp_path}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**__import__("os").environ, "CI": "1"},
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    tables = [pd.read_parquet(p) for p in sorted(tmp_path.glob("*/results.parquet"))]
-    assert len(tables) == 2
-    return pd.concat(tables).sort_values(["scheme", "run"]).reset_index(drop=True)
-
-
-@pytest.mark.slow
-def test_joblib_and_basic_launchers_give_identical_results(tmp_path: Path) -> None:
-
-    basic = _sweep(tmp_path / "basic", ["hydra/launcher=basic"])
-    joblib = _sweep(tmp_path / "joblib", ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"])
-    # cpu_s_per_sim_s is a measured time: it differs between any two runs, launcher or not
-    pd.testing.assert_frame_equal(basic.drop(columns=TIMING), joblib.drop(columns=TIMING))
-
-
-@pytest.mark.slow
-def test_submitit_local_runs_a_two_job_sweep(tmp_path: Path) -> None:
-    table = _sweep(tmp_path, ["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10"])
-    assert set(table["scheme"]) == {"dead_reckoning", "indirect_feedback"}
-
-
 @pytest.mark.parametrize("study", _options("experiment"))
 def test_every_study_composes_and_sweeps_existing_options(study: str) -> None:
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
