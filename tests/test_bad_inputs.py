@@ -87,6 +87,7 @@ CASES = [
     ("tum-without-truth", ["dataset=librsf_indoor_uwb", "output.trajectories=tum"], "output.trajectories=tum needs truth, and a recorded log (dataset=…) has none"),
     ("unwritable-dir", ["output.dir={file}/sub"], "is not a writable folder (Not a directory); allowed: a folder you can write"),
     ("existing-log", ["task=simulate", "output.log={existing}"], "exists; allowed: a new file name, or output.overwrite=true to replace it"),
+    ("simulate-too-big", ["task=simulate", "mc.runs=1000000", "job.memory_budget_gb=4"], "mc.runs=1000000 needs about 455.8 GiB for one saved log, more than the memory budget of 4.0 GiB"),
     ("unknown-task", ["task=train"], "task='train' is not allowed; allowed: compare, simulate"),
     ("unknown-option", ["scheme=kalman_magic"], "scheme=kalman_magic is not an option of scheme; allowed: dead_reckoning, direct_filter"),
     ("unknown-key", ["mc.rnus=3"], "Could not override 'mc.rnus'"),

@@ -80,6 +80,7 @@ def test_configuration_is_found_through_the_package() -> None:
     assert sorted(p.stem for p in (config_dir() / "dataset").glob("*.yaml")) == [
         "jackal_test2",
         "librsf_indoor_uwb",
+        "sensorlog",
     ]
 
 

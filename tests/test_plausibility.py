@@ -204,3 +204,22 @@ def test_plausibility_counts_are_columns_of_the_results() -> None:
     assert (table["implausible_gyro"] == 5).all()
     assert (table[["implausible_encoders", "implausible_compass"]] == 0).all().all()
     assert set(table["faults"]) == {"gyro_spike"} and set(table["plausibility"]) == {"default"}
+
+
+def test_stuck_compass_test_of_the_gate() -> None:
+    """A compass that repeats its value while the field turns, or disagrees with it, is rejected."""
+    gate = _load("gating", "field_strength")
+    t = np.arange(40) / 10.0
+    yaw = np.where(t < 1.0, 0.0, 0.5 * (t - 1.0))  # stands still, then turns at 0.5 rad/s
+    field = np.stack([np.cos(-yaw), np.sin(-yaw), np.zeros_like(yaw)], axis=-1)[None] * 2e-5
+    healthy = gate.compass_follows_field(t, yaw[None], field)
+    assert healthy.all()
+    hung = yaw.copy()
+    hung[15:] = yaw[15]  # hangs at t = 1.5 s while the robot keeps turning
+    accepted = gate.compass_follows_field(t, hung[None], field)[0]
+    turned = np.degrees(yaw - yaw[15])
+    assert accepted[:16].all()
+    np.testing.assert_array_equal(accepted[16:], turned[16:] <= 10.0)
+    jumped = yaw + np.where((t > 2.0) & (t < 2.5), 1.2, 0.0)  # a wrong value, 69° off
+    accepted = gate.compass_follows_field(t, jumped[None], field)[0]
+    assert np.flatnonzero(~accepted).tolist() == np.flatnonzero((t > 2.0) & (t < 2.5)).tolist()

@@ -130,8 +130,10 @@ def _workers(token: str) -> list[int]:
     return pids
 
 
+#: 8 jobs, the first the quickest: the sweep is interrupted once that one is complete, and the
+#: others take long enough that a loaded machine cannot finish them all in the meantime.
 KILLED = [
-    "scheme=dead_reckoning,direct_filter,indirect_feedback",
+    "scheme=dead_reckoning,direct_filter,indirect_feedback,indirect_feedforward",
     "filter.rate_hz=10,50",
     "mc.runs=10",
     "hydra/launcher=joblib",
@@ -162,23 +164,24 @@ def test_killed_sweep_leaves_no_worker_and_resumes_to_the_same_rows(
     )
     deadline = time.monotonic() + 300
     while not list(folder.glob("*/meta.json")) and time.monotonic() < deadline:
-        time.sleep(0.05)
+        time.sleep(0.02)
     assert proc.poll() is None, "the sweep ended before it could be interrupted"
     proc.send_signal(sig)
+    assert len(list(folder.glob("*/meta.json"))) < 8, "every job finished before the signal"
     proc.wait(timeout=120)
     deadline = time.monotonic() + 20
     while _workers(token) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert _workers(token) == [], "worker processes outlived the sweep"
     interrupted = load_sweep(folder)
-    assert interrupted.expected_jobs == 6 and len(interrupted.jobs) < 6
+    assert interrupted.expected_jobs == 8 and len(interrupted.jobs) < 8
     report = subprocess.run(
         [sys.executable, "-m", "fusion_arch.reporting.cli", str(folder), "--out",
          str(tmp_path / "report"), "--strict"],
         capture_output=True, text=True, timeout=300, env=_env(),
     )  # fmt: skip
     assert report.returncode == 1
-    assert f"Incomplete sweep: {len(interrupted.jobs)} of 6 jobs" in report.stderr
+    assert f"Incomplete sweep: {len(interrupted.jobs)} of 8 jobs" in report.stderr
     complete_before = {
         p.parent.name: p.read_bytes() for p in folder.glob("*/meta.json")
     }  # jobs the rerun must not redo

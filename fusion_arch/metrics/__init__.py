@@ -1,4 +1,4 @@
-"""Metrics of an Estimate against the truth of its SensorLog (DESIGN §6; results_format.md).
+"""Metrics of an Estimate against the truth of its SensorLog (columns: :mod:`.registry`).
 
 The only code downstream of the SensorLog that reads truth.
 

@@ -1,4 +1,4 @@
-"""Time series of one job for the report's figures: the content of ``series.npz`` (results_format.md).
+"""Time series of one job for the report's figures: the content of ``series.npz``.
 
 Run 0 unless stated; every array float64.
 
@@ -38,7 +38,7 @@ from fusion_arch.nav import initial_state, preintegrate, propagate, step_increme
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 from fusion_arch.schemes.baselines import without_inertial
 
-#: The keys of series.npz, in the order of results_format.md.
+#: The keys of series.npz, in the order of this docstring.
 SERIES_KEYS: tuple[str, ...] = (
     "truth_t",
     "truth_pose",

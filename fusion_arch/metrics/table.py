@@ -142,7 +142,7 @@ def _trajectory_columns(truth: Truth, estimate: Estimate) -> dict[str, np.ndarra
 
 
 def compute_metrics(log: SensorLog, estimate: Estimate) -> pd.DataFrame:
-    """One row per run (index 0..K−1), the columns :data:`METRIC_COLUMNS` (results_format.md).
+    """One row per run (index 0..K−1), the columns :data:`METRIC_COLUMNS` (:mod:`.registry`).
 
     ``final_heading_err_deg`` is signed (θ̂ − θ, wrapped); ``final_err_along_m`` /
     ``final_err_cross_m`` are signed along the truth direction of travel at the end and its left

@@ -1,9 +1,11 @@
 """Aggregate the job folders of a Hydra sweep into one results table and a summary.
 
 A sweep folder holds one sub-folder per job, each with ``results.parquet`` (one row per Monte Carlo
-run), ``meta.json`` and ``series.npz`` (``/work/notes/results_format.md``; schema
-``fusion_arch.results/1``). :func:`load_sweep` finds every ``results.parquet`` below the folder,
-concatenates them with pandas and tags each row with its job folder; :func:`summarize` reduces the
+run), ``meta.json`` and ``series.npz`` (:mod:`fusion_arch.results`; the columns and their types in
+:func:`fusion_arch.results.results_schema` and :mod:`fusion_arch.metrics.registry`).
+:func:`load_sweep` finds every ``results.parquet`` below the folder, checks it against that
+schema, refuses duplicated runs, concatenates them with pandas, tags each row with its job
+folder and counts the jobs against the sweep's job list (``sweep.json``); :func:`summarize` reduces the
 runs of each configuration to the mean and the two-sided 95 % Student-t confidence interval of the
 mean (Montgomery & Runger, *Applied Statistics and Probability for Engineers*, §8.2):
 

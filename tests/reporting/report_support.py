@@ -1,4 +1,4 @@
-"""Synthetic Hydra sweep folders in the results format (/work/notes/results_format.md).
+"""Synthetic Hydra sweep folders in the results format (fusion_arch/results.py, fusion_arch/metrics/registry.py).
 
 The final errors are chosen so the winner at each rate is known:
 
