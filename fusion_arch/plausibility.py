@@ -152,25 +152,50 @@ def _declares_noise(stream: Stream) -> bool:
     return bool(noise.size and np.all(noise > 0))
 
 
+def _forward_filled(
+    t: np.ndarray, values: np.ndarray, candidate: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per run and sample: the value and time of the run's last candidate sample before it."""
+    runs, samples = candidate.shape
+    index = np.where(candidate, np.arange(samples)[None], -1)
+    last = np.maximum.accumulate(index, axis=1)
+    previous = np.concatenate([np.full((runs, 1), -1), last[:, :-1]], axis=1)
+    safe = np.clip(previous, 0, None)
+    value = np.take_along_axis(values, safe[..., None], axis=1)
+    value[previous < 0] = np.nan
+    time = np.where(previous >= 0, t[safe], np.nan)
+    return value, time
+
+
 def _rate_violations(
     t: np.ndarray, values: np.ndarray, candidate: np.ndarray, limits: StreamLimits, wrapped: bool
 ) -> np.ndarray:
-    """Sequential over samples, vectorised over runs: compare with the last accepted sample."""
-    runs, samples = candidate.shape
-    reject = np.zeros_like(candidate)
-    last_value = np.full((runs, values.shape[-1]), np.nan)
-    last_t = np.full(runs, np.nan)
+    """Compare each sample with the run's last *accepted* one (sequential over samples,
+    vectorised over runs). Until the first sample that breaks the limit against its predecessor
+    every sample is accepted, so the sequential pass starts there (clean logs never need it)."""
     rate, margin = float(limits.max_rate_per_s or 0.0), limits.step_margin
-    for k in range(samples):
+
+    def breaks(value: np.ndarray, last_value: np.ndarray, last_t: np.ndarray, now: np.ndarray):
+        change = value - last_value
+        if wrapped:
+            change = np.angle(np.exp(1j * change))
+        with np.errstate(invalid="ignore"):
+            return np.any(np.abs(change) > (rate * (now - last_t))[..., None] + margin, axis=-1)
+
+    previous_value, previous_t = _forward_filled(t, values, candidate)
+    suspect = candidate & breaks(
+        values, previous_value, previous_t, np.broadcast_to(t, candidate.shape)
+    )
+    reject = np.zeros_like(candidate)
+    if not suspect.any():
+        return reject
+    first = int(np.flatnonzero(suspect.any(axis=0))[0])
+    last_value, last_t = previous_value[:, first].copy(), previous_t[:, first].copy()
+    for k in range(first, candidate.shape[1]):
         here = candidate[:, k]
         if not here.any():
             continue
-        change = values[:, k] - last_value
-        if wrapped:
-            change = np.angle(np.exp(1j * change))
-        allowed = rate * (t[k] - last_t)[:, None] + margin
-        with np.errstate(invalid="ignore"):
-            bad = here & np.any(np.abs(change) > allowed, axis=-1)
+        bad = here & breaks(values[:, k], last_value, last_t, np.full(here.shape, t[k]))
         accept = here & ~bad
         reject[:, k] = bad
         last_value[accept] = values[accept, k]
@@ -179,18 +204,16 @@ def _rate_violations(
 
 
 def _stuck(t: np.ndarray, values: np.ndarray, candidate: np.ndarray, stuck_s: float) -> np.ndarray:
-    """Readings equal to the run's previous present reading for longer than ``stuck_s``."""
-    runs, samples = candidate.shape
+    """Readings equal to the run's previous present reading for longer than ``stuck_s``: per run,
+    the time since the first sample of the current streak of identical readings."""
     reject = np.zeros_like(candidate)
-    previous = np.full((runs, values.shape[-1]), np.nan)
-    since = np.full(runs, np.nan)
-    for k in range(samples):
-        here = candidate[:, k]
-        if not here.any():
+    for r in range(candidate.shape[0]):
+        index = np.flatnonzero(candidate[r])
+        if index.size < 2:
             continue
-        same = here & np.all(values[:, k] == previous, axis=-1)
-        changed = here & ~same
-        since[changed] = t[k]
-        previous[changed] = values[changed, k]
-        reject[:, k] = same & (t[k] - since > stuck_s)
+        v = values[r, index]
+        changed = np.concatenate([[True], np.any(v[1:] != v[:-1], axis=-1)])
+        start = np.maximum.accumulate(np.where(changed, np.arange(index.size), 0))
+        times = t[index]
+        reject[r, index] = ~changed & (times - times[start] > stuck_s)
     return reject

@@ -102,7 +102,27 @@ CASES = [
 ]  # fmt: skip
 
 
-@pytest.mark.parametrize(("case", "overrides", "message"), CASES, ids=[c[0] for c in CASES])
+#: Checked in-process (the command line turns every UserError into its one line the same way).
+IN_PROCESS = {
+    "runs-zero",
+    "runs-bool",
+    "seed-negative",
+    "rate-too-high",
+    "backend",
+    "unknown-task",
+    "gate-range",
+    "plausibility-stream",
+    "fault-kind",
+    "threads",
+    "budget",
+    "missing-dataset-path",
+    "simulate-too-big",
+}
+CLI_CASES = [c for c in CASES if c[0] not in IN_PROCESS]
+RUN_CASES = [c for c in CASES if c[0] in IN_PROCESS]
+
+
+@pytest.mark.parametrize(("case", "overrides", "message"), CLI_CASES, ids=[c[0] for c in CLI_CASES])
 def test_bad_input_is_one_line_exit_2_and_damages_nothing(
     done_job: Path, bad_files: dict[str, Path], case: str, overrides: list[str], message: str
 ) -> None:
@@ -120,6 +140,26 @@ def test_bad_input_is_one_line_exit_2_and_damages_nothing(
     assert "Traceback" not in proc.stderr + proc.stdout
     assert _digest(done_job) == before
     assert bad_files["existing"].read_bytes() == existing
+
+
+@pytest.mark.parametrize(("case", "overrides", "message"), RUN_CASES, ids=[c[0] for c in RUN_CASES])
+def test_bad_value_is_a_one_line_user_error_before_any_work(
+    done_job: Path, case: str, overrides: list[str], message: str
+) -> None:
+    from hydra import compose, initialize_config_module
+
+    from fusion_arch.errors import UserError
+    from fusion_arch.experiment import run
+    from fusion_arch.paths import CONFIG_MODULE
+
+    before = _digest(done_job)
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[*overrides, f"output.dir={done_job}"])
+    with pytest.raises(UserError) as info:
+        run(cfg)
+    text = str(info.value)
+    assert "\n" not in text and message in text
+    assert _digest(done_job) == before
 
 
 def test_debug_flag_shows_the_traceback(done_job: Path) -> None:

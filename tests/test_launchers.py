@@ -1,5 +1,6 @@
 """Every launcher runs the same jobs: equal results, a log per job folder, threads in meta.json;
-the README's cluster examples compose (SLURM) and run (Ray) verbatim."""
+the README's cluster examples compose (SLURM, Ray cluster) and run (Ray on one machine: the
+``ray_local`` sweep below is the README's command, verbatim)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ LAUNCHERS = {
     "basic": ["hydra/launcher=basic"],
     "joblib": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
     "submitit_local": ["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10"],
-    "ray_local": ["hydra/launcher=ray_local", "hydra.launcher.ray.init.num_cpus=2"],
+    # the README's Ray example, run verbatim (the same sweep, into multirun/ray_demo)
+    "ray_local": None,
 }
 
 
@@ -43,12 +45,19 @@ def _table(folder: Path) -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module")
-def sweeps(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+def sweeps(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("launchers")
     folders = {}
     for name, launcher in LAUNCHERS.items():
-        folder = root / name
-        done = _fusion_arch(["-m", *SWEEP, *launcher, f"hydra.sweep.dir={folder}"], cwd=root)
+        if launcher is None:
+            (command,) = [c for c in _readme_commands(repo_root) if "hydra/launcher=ray_local" in c]
+            args = _args(command)
+            assert args[:4] == ["-m", *SWEEP], "the README's Ray example is this test's sweep"
+            folder = root / "multirun" / "ray_demo"
+        else:
+            args = ["-m", *SWEEP, *launcher, f"hydra.sweep.dir={root / name}"]
+            folder = root / name
+        done = _fusion_arch(args, cwd=root)
         assert done.returncode == 0, f"{name}: {done.stderr[-3000:]}"
         folders[name] = folder
     return folders
@@ -144,12 +153,3 @@ def test_slurm_and_ray_presets_compose_with_the_documented_overrides(tmp_path: P
     )  # fmt: skip
     assert missing_plus.returncode == 2
     assert missing_plus.stderr.count("\n") == 1 and "num_cpus" in missing_plus.stderr
-
-
-@pytest.mark.slow
-def test_readme_ray_example_runs_verbatim_on_one_machine(repo_root: Path, tmp_path: Path) -> None:
-    (command,) = [c for c in _readme_commands(repo_root) if "hydra/launcher=ray_local" in c]
-    done = _fusion_arch(_args(command), cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-3000:]
-    table = _table(tmp_path / "multirun" / "ray_demo")
-    assert set(table["scheme"]) == {"dead_reckoning", "indirect_feedback"}

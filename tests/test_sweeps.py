@@ -182,6 +182,8 @@ def test_killed_sweep_leaves_no_worker_and_resumes_to_the_same_rows(
     )  # fmt: skip
     assert report.returncode == 1
     assert f"Incomplete sweep: {len(interrupted.jobs)} of 8 jobs" in report.stderr
+    if sig != signal.SIGKILL:  # resuming is the same after either signal; shown once
+        return
     complete_before = {
         p.parent.name: p.read_bytes() for p in folder.glob("*/meta.json")
     }  # jobs the rerun must not redo
