@@ -161,6 +161,8 @@ def test_killed_sweep_leaves_no_worker_and_resumes_to_the_same_rows(
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=_env(token),
+        # a test run in the background inherits SIGINT ignored; the sweep gets it as from a terminal
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 300
     while not list(folder.glob("*/meta.json")) and time.monotonic() < deadline:
