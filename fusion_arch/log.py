@@ -69,6 +69,8 @@ from typing import Any
 
 import numpy as np
 
+from fusion_arch.errors import LogError
+
 SCHEMA_VERSION = 2
 #: Every schema version :meth:`SensorLog.load` reads.
 READABLE_SCHEMA_VERSIONS = (1, 2)
@@ -121,7 +123,7 @@ SENSOR_PARAMETERS: dict[str, str] = {
 }
 
 
-class SensorLogError(ValueError):
+class SensorLogError(LogError):
     """A SensorLog (in memory or on disk) is malformed. The message is one line."""
 
 

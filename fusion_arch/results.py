@@ -16,7 +16,7 @@ import os
 import platform
 import subprocess
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
@@ -30,7 +30,9 @@ from fusion_arch.log import SensorLog
 from fusion_arch.metrics.association import associate
 from fusion_arch.truth_sampling import pose_at
 
-RESULTS_SCHEMA = "fusion_arch.results/1"
+#: Version 2 added the config keys ``faults`` and ``plausibility``, the ``implausible_<stream>``
+#: counts and ``batch_cpu_s_per_sim_s``; ``cpu_s_per_sim_s`` became NaN in jobs of K > 1 runs.
+RESULTS_SCHEMA = "fusion_arch.results/2"
 CONFIG_KEYS = (
     "scheme",
     "scenario",
@@ -38,9 +40,24 @@ CONFIG_KEYS = (
     "gating",
     "filter_rate_hz",
     "backend",
+    "faults",
+    "plausibility",
     "seed",
     "run",
 )
+#: dtype of every configuration key column (the metric columns' dtypes are in the registry).
+CONFIG_KEY_DTYPES: dict[str, str] = {
+    "scheme": "string",
+    "scenario": "string",
+    "sensors": "string",
+    "gating": "string",
+    "filter_rate_hz": "float64",
+    "backend": "string",
+    "faults": "string",
+    "plausibility": "string",
+    "seed": "int64",
+    "run": "int64",
+}
 PACKAGES = (
     "numpy",
     "scipy",
@@ -50,7 +67,15 @@ PACKAGES = (
     "hydra-core",
     "omegaconf",
     "fusion_arch",
+    "threadpoolctl",
 )
+
+
+def results_schema() -> dict[str, str]:
+    """Column name -> dtype ("string", "float64", "int64", "bool") of results.parquet."""
+    from fusion_arch.metrics.registry import METRICS
+
+    return {**CONFIG_KEY_DTYPES, **{m.name: m.dtype for m in METRICS}}
 
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
@@ -111,16 +136,25 @@ def write_job(
     table: pd.DataFrame,
     meta: Mapping[str, Any],
     series: Mapping[str, np.ndarray] | None,
+    extra_files: Sequence[Path] = (),
 ) -> list[Path]:
-    """Write results.parquet, meta.json (and series.npz) atomically into ``out_dir``."""
+    """Write results.parquet (and series.npz), then meta.json, atomically into ``out_dir``.
+
+    ``meta.json`` comes last and lists every file of the job (``extra_files``: others already
+    written, e.g. TUM trajectories), with ``status: complete``: a job folder whose meta.json is
+    missing is incomplete, whatever else it holds.
+    """
     written = [
         atomic_write(out_dir / "results.parquet", lambda p: table.to_parquet(p, index=False))
     ]
     if series is not None:
         written.append(atomic_write(out_dir / "series.npz", lambda p: _savez(p, series)))
+    files = [p.relative_to(out_dir).as_posix() for p in [*written, *extra_files]]
     document = {
         "schema": RESULTS_SCHEMA,
+        "status": "complete",
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "files": files,
         **meta,
     }
     text = json.dumps(document, indent=2, sort_keys=True, default=_json_default)
@@ -146,6 +180,9 @@ def export_tum(
 ) -> list[Path]:
     """TUM files of the job in ``out_dir/trajectories/`` (planar poses: z = 0, yaw quaternion).
 
+    Files are named by the run index of the Monte Carlo study (``log.meta["run_indices"]``), so
+    the chunks of a large job write disjoint files.
+
     * ``run_<r>_estimate.tum``: each run's estimate on its own grid (the log's odometry frame);
     * with truth: ``run_<r>_truth.tum``, the truth at the estimate's stamps
       (``evo_ape tum run_0000_truth.tum run_0000_estimate.tum``);
@@ -158,8 +195,11 @@ def export_tum(
 
     Times are the log's (seconds from its start).
     """
+    if log.truth is None and log.reference is None:
+        raise ValueError("TUM export needs truth or a reference in the log")
     folder = out_dir / "trajectories"
     count = estimate.runs if runs is None else min(runs, estimate.runs)
+    indices = [int(i) for i in log.meta.get("run_indices", range(estimate.runs))]
     files: list[tuple[str, np.ndarray, np.ndarray]] = []
     truth = pose_at(log.truth, estimate.t) if log.truth is not None else None
     reference = log.reference
@@ -167,12 +207,13 @@ def export_tum(
         heading = reference.heading if reference.heading is not None else np.zeros(reference.t.size)
         files.append(("reference.tum", reference.t, np.column_stack([reference.position, heading])))
     for r in range(count):
-        files.append((f"run_{r:04d}_estimate.tum", estimate.t, estimate.pose[r]))
+        run = indices[r]
+        files.append((f"run_{run:04d}_estimate.tum", estimate.t, estimate.pose[r]))
         if truth is not None:
-            files.append((f"run_{r:04d}_truth.tum", estimate.t, truth))
+            files.append((f"run_{run:04d}_truth.tum", estimate.t, truth))
         if reference is not None:
             pairs = associate(reference, estimate.t, estimate.pose[r])
-            files.append((f"run_{r:04d}_estimate_at_reference.tum", pairs.t, pairs.estimate_pose))
+            files.append((f"run_{run:04d}_estimate_at_reference.tum", pairs.t, pairs.estimate_pose))
     written = []
     for name, t, poses in files:
         text = tum_lines(t, poses)

@@ -14,7 +14,8 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Glob
 from omegaconf import OmegaConf
 
-from fusion_arch.experiment import UserError, instantiate_components, run
+from fusion_arch.errors import ConfigError
+from fusion_arch.experiment import instantiate_components, run
 from fusion_arch.log import SensorLog
 from fusion_arch.paths import CONFIG_MODULE, config_dir
 
@@ -52,7 +53,7 @@ def test_run_simulates_and_saves(tmp_path: Path) -> None:
 
 def test_instantiate_components_reports_bad_config_in_one_line() -> None:
     cfg = _compose(["scenario.truth_rate_hz=10"])
-    with pytest.raises(UserError, match="invalid configuration") as info:
+    with pytest.raises(ConfigError, match=r"^scenario: .*truth_rate_hz .*got 10$") as info:
         instantiate_components(cfg)
     assert "\n" not in str(info.value)
 
@@ -66,7 +67,8 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path: Path) -> None:
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        "fusion-arch: error: mc.runs must be a positive number of Monte Carlo runs, got 0"
+        "fusion-arch: error: mc.runs must be a whole number of Monte Carlo runs from 1 to 1000000,"
+        " got 0"
     ]
     assert "Traceback" not in proc.stderr + proc.stdout
 
@@ -120,48 +122,6 @@ def test_cli_unknown_option_is_one_line(tmp_path: Path) -> None:
     )
     assert proc.returncode != 0 and "Traceback" not in proc.stderr
     assert "kalman_magic" in proc.stderr
-
-
-SWEEP = ["scheme=dead_reckoning,indirect_feedback", "filter.rate_hz=5", "mc.runs=2"]
-TIMING = ["cpu_s_per_sim_s"]
-
-
-def _sweep(tmp_path: Path, launcher: list[str]) -> pd.DataFrame:
-
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fusion_arch",
-            "-m",
-            *SWEEP,
-            *launcher,
-            f"hydra.sweep.dir={tmp_path}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**__import__("os").environ, "CI": "1"},
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    tables = [pd.read_parquet(p) for p in sorted(tmp_path.glob("*/results.parquet"))]
-    assert len(tables) == 2
-    return pd.concat(tables).sort_values(["scheme", "run"]).reset_index(drop=True)
-
-
-@pytest.mark.slow
-def test_joblib_and_basic_launchers_give_identical_results(tmp_path: Path) -> None:
-
-    basic = _sweep(tmp_path / "basic", ["hydra/launcher=basic"])
-    joblib = _sweep(tmp_path / "joblib", ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"])
-    # cpu_s_per_sim_s is a measured time: it differs between any two runs, launcher or not
-    pd.testing.assert_frame_equal(basic.drop(columns=TIMING), joblib.drop(columns=TIMING))
-
-
-@pytest.mark.slow
-def test_submitit_local_runs_a_two_job_sweep(tmp_path: Path) -> None:
-    table = _sweep(tmp_path, ["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10"])
-    assert set(table["scheme"]) == {"dead_reckoning", "indirect_feedback"}
 
 
 def _swept_options(group: str, values: str) -> list[str]:

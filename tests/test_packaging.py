@@ -81,6 +81,7 @@ def test_configuration_is_found_through_the_package() -> None:
         "jackal_test2",
         "librsf_indoor_uwb",
         "rosbag",
+        "sensorlog",
     ]
 
 

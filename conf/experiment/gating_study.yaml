@@ -19,5 +19,3 @@ hydra:
     params:
       gating: none,field_strength,inclination,chi2,combined
       scheme: glob(*,exclude=[dead_reckoning,gyrodometry])  # every filtering scheme
-  launcher:
-    n_jobs: 2

@@ -19,5 +19,3 @@ hydra:
       sensors: ideal,mems_2012,mems_modern
       scenario: umbmark_cw,umbmark_ccw
       scheme: glob(*)  # every conf/scheme/*.yaml: a new scheme joins the study
-  launcher:
-    n_jobs: 2

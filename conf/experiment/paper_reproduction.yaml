@@ -22,5 +22,3 @@ hydra:
     params:
       scheme: glob(*)  # every conf/scheme/*.yaml: a new scheme joins the study
       filter.rate_hz: 1,2,5,10,20,50,100
-  launcher:
-    n_jobs: 2

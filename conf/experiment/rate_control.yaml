@@ -24,5 +24,3 @@ hydra:
       sensors: mems_2012,mems_2012_white_encoders
       scheme: glob(*)  # every conf/scheme/*.yaml: a new scheme joins the study
       filter.rate_hz: 1,10,100
-  launcher:
-    n_jobs: 2

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from fusion_arch.errors import LogError
+
 __all__ = ["TOPIC_ROLES", "TopicRole", "TopicSamples", "read_topics"]
 
 
@@ -144,14 +146,14 @@ def _bag_errors() -> tuple[type[BaseException], ...]:
     )
 
 
-def _damaged(path: Path, exc: BaseException) -> ValueError:
+def _damaged(path: Path, exc: BaseException) -> LogError:
     reason = " ".join(str(exc).split()) or type(exc).__name__
     hint = (
         "; a truncated ROS 1 bag can be repaired with `rosbag reindex`"
         if path.suffix == ".bag" and "index" in reason.lower()
         else ""
     )
-    return ValueError(f"{path}: not a readable ROS 1 or ROS 2 bag ({reason}){hint}")
+    return LogError(f"{path}: not a readable ROS 1 or ROS 2 bag ({reason}){hint}")
 
 
 def _topic_list(types: Mapping[str, str]) -> str:
@@ -162,12 +164,12 @@ def _check_topics(path: Path, wanted: Mapping[str, str], types: Mapping[str, str
     for role, topic in wanted.items():
         spec = TOPIC_ROLES[role]
         if topic not in types:
-            raise ValueError(
+            raise LogError(
                 f"{path}: {spec.setting}={topic!r} is not in the bag; its topics: {_topic_list(types)}"
             )
         if types[topic] not in spec.msgtypes:
             fitting = sorted(t for t, m in types.items() if m in spec.msgtypes)
-            raise ValueError(
+            raise LogError(
                 f"{path}: {spec.setting}={topic!r} is {types[topic]}; allowed:"
                 f" {' or '.join(spec.msgtypes)} (topics of that type in the bag:"
                 f" {', '.join(fitting) or 'none'})"
@@ -187,7 +189,7 @@ def read_topics(path: Path, wanted: Mapping[str, str]) -> dict[str, TopicSamples
 
     for role in wanted:
         if role not in TOPIC_ROLES:
-            raise ValueError(f"unknown topic role {role!r}; allowed: {', '.join(TOPIC_ROLES)}")
+            raise LogError(f"unknown topic role {role!r}; allowed: {', '.join(TOPIC_ROLES)}")
     errors = _bag_errors()
     rows: dict[str, list[tuple[float, ...]]] = {role: [] for role in wanted}
     stamps: dict[str, list[int]] = {role: [] for role in wanted}
@@ -216,10 +218,10 @@ def read_topics(path: Path, wanted: Mapping[str, str]) -> dict[str, TopicSamples
     for role, topic in wanted.items():
         spec = TOPIC_ROLES[role]
         if not rows[role]:
-            raise ValueError(f"{path}: {spec.setting}={topic!r} holds no messages")
+            raise LogError(f"{path}: {spec.setting}={topic!r} holds no messages")
         stamp_array = np.asarray(stamps[role], dtype=np.int64)
         if not np.any(stamp_array):
-            raise ValueError(
+            raise LogError(
                 f"{path}: {spec.setting}={topic!r} has header stamps that are all zero; the"
                 " loader needs the time each message was measured"
             )

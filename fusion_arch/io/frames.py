@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.errors import ConfigError
 
 __all__ = [
     "rotation_base_from_sensor",
@@ -35,7 +36,7 @@ def rotation_base_from_sensor(
     """
     angles = np.asarray(list(yaw_pitch_roll_deg) if yaw_pitch_roll_deg is not None else [])
     if angles.shape != (3,) or not np.all(np.isfinite(angles.astype(np.float64))):
-        raise ValueError(
+        raise ConfigError(
             f"{what} must be three finite angles (yaw, pitch, roll) in degrees,"
             f" got {yaw_pitch_roll_deg!r}"
         )
@@ -61,7 +62,7 @@ def rotation_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
     """
     q = np.asarray(quaternion_xyzw, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != 4:
-        raise ValueError(f"quaternions must be (N, 4) as (x, y, z, w), got shape {q.shape}")
+        raise ConfigError(f"quaternions must be (N, 4) as (x, y, z, w), got shape {q.shape}")
     norm = np.linalg.norm(q, axis=1)
     ok = np.isfinite(norm) & (norm > 0)
     q = np.where(ok[:, None], q / np.where(ok, norm, 1.0)[:, None], np.nan)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.errors import LogError
 from fusion_arch.log import Reference
 
 __all__ = [
@@ -37,7 +38,7 @@ def initial_pose_from_reference(reference: Reference, start_time: float) -> np.n
     """
     after = np.flatnonzero(reference.t >= start_time)
     if after.size == 0:
-        raise ValueError(f"the reference ends before the first sensor time {start_time:g} s")
+        raise LogError(f"the reference ends before the first sensor time {start_time:g} s")
     first = int(after[0])
     origin = reference.position[first]
     if reference.heading is not None and np.isfinite(reference.heading[first]):
@@ -45,7 +46,7 @@ def initial_pose_from_reference(reference: Reference, start_time: float) -> np.n
     distance = np.linalg.norm(reference.position[first:] - origin, axis=1)
     far = np.flatnonzero(distance >= HEADING_BASELINE_M)
     if far.size == 0:
-        raise ValueError(
+        raise LogError(
             f"the reference never moves {HEADING_BASELINE_M} m from its start; no heading"
         )
     dx, dy = reference.position[first + int(far[0])] - origin
@@ -56,5 +57,5 @@ def initial_heading_from_compass(heading: np.ndarray) -> float:
     """[rad] the first finite compass heading, wrapped to (−π, π]."""
     finite = np.flatnonzero(np.isfinite(np.asarray(heading, dtype=np.float64)))
     if finite.size == 0:
-        raise ValueError("the compass stream has no finite heading")
+        raise LogError("the compass stream has no finite heading")
     return float(wrap_angle(heading[int(finite[0])]))

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fusion_arch.errors import LogError
 from fusion_arch.io.initial_pose import HEADING_BASELINE_M, initial_pose_from_reference
 from fusion_arch.io.streams import median_rate_hz
 from fusion_arch.log import Reference, SensorLog, Stream
@@ -43,7 +44,7 @@ REFERENCE_SOURCE = "libRSF Indoor_UWB_GT"
 
 def _read_lines(path: Path) -> list[list[str]]:
     if not path.is_file():
-        raise ValueError(f"{path}: no such libRSF file")
+        raise LogError(f"{path}: no such libRSF file")
     return [line.split() for line in path.read_text().splitlines() if line.strip()]
 
 
@@ -51,21 +52,21 @@ def _numbers(path: Path, rows: list[list[str]], kind: str, columns: int) -> np.n
     """(N, columns) float64 of the numeric fields after the type token of ``kind`` lines."""
     picked = [r[1:] for r in rows if r[0] == kind]
     if not picked:
-        raise ValueError(f"{path}: no {kind!r} lines (types found: {sorted({r[0] for r in rows})})")
+        raise LogError(f"{path}: no {kind!r} lines (types found: {sorted({r[0] for r in rows})})")
     short = [i for i, r in enumerate(picked) if len(r) < columns]
     if short:
-        raise ValueError(
+        raise LogError(
             f"{path}: {kind!r} line {short[0] + 1} has fewer than {columns} numeric fields"
         )
     try:
         return np.array([[float(x) for x in r[:columns]] for r in picked], dtype=np.float64)
     except ValueError as exc:
-        raise ValueError(f"{path}: {kind!r} line is not numeric ({exc})") from None
+        raise LogError(f"{path}: {kind!r} line is not numeric ({exc})") from None
 
 
 def _strictly_increasing(path: Path, t: np.ndarray, kind: str) -> None:
     if t.size < 2 or not np.all(np.diff(t) > 0):
-        raise ValueError(f"{path}: {kind!r} times must be ≥ 2 and strictly increasing")
+        raise LogError(f"{path}: {kind!r} times must be ≥ 2 and strictly increasing")
 
 
 def load_librsf(
@@ -84,7 +85,7 @@ def load_librsf(
     odom = _numbers(source, rows, "odom2diff", 5)
     t, v_right, v_left, wheel_distance = odom[:, 0], odom[:, 1], odom[:, 2], odom[:, 4]
     if not np.all(wheel_distance == wheel_distance[0]) or not wheel_distance[0] > 0:
-        raise ValueError(
+        raise LogError(
             f"{source}: the wheel distance must be one positive value on every odom2diff line,"
             f" got {np.unique(wheel_distance).tolist()}"
         )

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fusion_arch.errors import LogError
 from fusion_arch.io.frames import rotation_from_quaternion, yaw_of_rotation
 from fusion_arch.log import REFERENCE_FRAMES, Reference
 
@@ -45,13 +46,13 @@ CSV_COVARIANCE = ("cov_xx", "cov_xy", "cov_yy")
 def _file_format(path: Path, file_format: str | None) -> str:
     if file_format is not None:
         if file_format not in REFERENCE_FILE_FORMATS:
-            raise ValueError(
+            raise LogError(
                 f"reference_file_format {file_format!r} unknown; allowed:"
                 f" {', '.join(REFERENCE_FILE_FORMATS)} (or null: from the extension)"
             )
         return file_format
     if path.suffix.lower() not in _EXTENSIONS:
-        raise ValueError(
+        raise LogError(
             f"{path}: cannot tell the reference file's format from its extension; set"
             f" reference_file_format to one of {', '.join(REFERENCE_FILE_FORMATS)}"
         )
@@ -66,23 +67,23 @@ def _read_tum(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, None]:
             continue
         fields = text.replace(",", " ").split()
         if len(fields) != 8:
-            raise ValueError(
+            raise LogError(
                 f"{path}: TUM line {number} has {len(fields)} fields, expected 8"
                 " (t x y z qx qy qz qw)"
             )
         try:
             rows.append([float(v) for v in fields])
         except ValueError:
-            raise ValueError(f"{path}: TUM line {number} is not numeric") from None
+            raise LogError(f"{path}: TUM line {number} is not numeric") from None
         lines.append(number)
     if not rows:
-        raise ValueError(f"{path}: the TUM file holds no poses")
+        raise LogError(f"{path}: the TUM file holds no poses")
     data = np.asarray(rows)
     _check_finite(path, data, np.asarray(lines), "TUM line")
     yaw = yaw_of_rotation(rotation_from_quaternion(data[:, 4:8]))
     if not np.all(np.isfinite(yaw)):
         bad = int(np.flatnonzero(~np.isfinite(yaw))[0])
-        raise ValueError(f"{path}: TUM line {lines[bad]} has a zero quaternion")
+        raise LogError(f"{path}: TUM line {lines[bad]} has a zero quaternion")
     return data[:, 0], data[:, 1:3], yaw, None
 
 
@@ -90,24 +91,24 @@ def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np
     try:
         table = pd.read_csv(path, comment="#", skipinitialspace=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ValueError(
+        raise LogError(
             f"{path}: not a CSV reference table ({' '.join(str(exc).split())})"
         ) from None
     table.columns = [str(c).strip() for c in table.columns]
     missing = [c for c in CSV_REQUIRED if c not in table.columns]
     if missing:
-        raise ValueError(
+        raise LogError(
             f"{path}: CSV reference lacks the column(s) {', '.join(missing)}; required:"
             f" {', '.join(CSV_REQUIRED)}, optional: yaw, {', '.join(CSV_COVARIANCE)}"
         )
     covariance_columns = [c for c in CSV_COVARIANCE if c in table.columns]
     if covariance_columns and len(covariance_columns) != len(CSV_COVARIANCE):
-        raise ValueError(
+        raise LogError(
             f"{path}: CSV reference has {', '.join(covariance_columns)} but not all of"
             f" {', '.join(CSV_COVARIANCE)}"
         )
     if table.empty:
-        raise ValueError(f"{path}: the CSV reference holds no rows")
+        raise LogError(f"{path}: the CSV reference holds no rows")
     used = [*CSV_REQUIRED, *(["yaw"] if "yaw" in table.columns else []), *covariance_columns]
     data = table[used].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=np.float64)
     # header on line 1 (comments aside): data row i is roughly line i + 2; name the row instead
@@ -123,7 +124,7 @@ def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np
 def _check_finite(path: Path, data: np.ndarray, lines: np.ndarray, what: str) -> None:
     finite = np.all(np.isfinite(data), axis=1)
     if not np.all(finite):
-        raise ValueError(
+        raise LogError(
             f"{path}: {what} {int(lines[np.flatnonzero(~finite)[0]])} has a missing or"
             " non-finite value"
         )
@@ -138,11 +139,9 @@ def load_reference_file(
 ) -> Reference:
     """A :class:`~fusion_arch.log.Reference` from a TUM or CSV file (see the module doc)."""
     if frame not in REFERENCE_FRAMES:
-        raise ValueError(
-            f"reference_frame {frame!r} unknown; allowed: {', '.join(REFERENCE_FRAMES)}"
-        )
+        raise LogError(f"reference_frame {frame!r} unknown; allowed: {', '.join(REFERENCE_FRAMES)}")
     if not path.is_file():
-        raise ValueError(f"{path}: no such reference file")
+        raise LogError(f"{path}: no such reference file")
     kind = _file_format(path, file_format)
     t, position, heading, covariance = (_read_tum if kind == "tum" else _read_csv)(path)
     t = t - float(time_offset_s)
@@ -151,7 +150,7 @@ def load_reference_file(
     keep[1:] = np.diff(t[order]) > 0
     index = order[keep]
     if index.size < 2:
-        raise ValueError(f"{path}: a reference needs at least 2 samples at distinct times")
+        raise LogError(f"{path}: a reference needs at least 2 samples at distinct times")
     return Reference(
         t=t[index],
         position=position[index],

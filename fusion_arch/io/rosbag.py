@@ -71,6 +71,7 @@ from typing import Any
 
 import numpy as np
 
+from fusion_arch.errors import LogError
 from fusion_arch.io.bag_topics import TOPIC_ROLES, TopicSamples, read_topics
 from fusion_arch.io.frames import (
     rotation_base_from_sensor,
@@ -99,7 +100,7 @@ def _topic_setting(value: Any, setting: str) -> str | None:
     if value is None:
         return None
     if not isinstance(value, str) or not value.strip():
-        raise ValueError(f"{setting} must be a topic name such as '/odom' or null, got {value!r}")
+        raise LogError(f"{setting} must be a topic name such as '/odom' or null, got {value!r}")
     return value
 
 
@@ -111,7 +112,7 @@ def _check_settings(
     end_s: float | None,
 ) -> float:
     if odometry_topic is None:
-        raise ValueError(
+        raise LogError(
             "odometry_topic is required: the nav_msgs/Odometry topic of the wheel odometry"
             " (dataset.odometry_topic=…)"
         )
@@ -120,27 +121,25 @@ def _check_settings(
     except (TypeError, ValueError):
         track = float("nan")
     if not (np.isfinite(track) and track > 0):
-        raise ValueError(
+        raise LogError(
             "track_width_m must be a positive number of metres, the robot's nominal wheel"
             f" separation (dataset.track_width_m=…), got {track_width_m!r}"
         )
     if reference_frame not in REFERENCE_FRAMES:
-        raise ValueError(
+        raise LogError(
             f"reference_frame {reference_frame!r} unknown; allowed: {', '.join(REFERENCE_FRAMES)}"
         )
     if start_s is not None and end_s is not None and not float(end_s) > float(start_s):
-        raise ValueError(f"end_s={end_s!r} must be later than start_s={start_s!r}")
+        raise LogError(f"end_s={end_s!r} must be later than start_s={start_s!r}")
     return track
 
 
 def _bag_path(path: Any) -> Path:
     if path is None or (isinstance(path, str) and not path.strip()):
-        raise ValueError(
-            "path is required: a ROS 1 .bag file or a ROS 2 bag folder (dataset.path=…)"
-        )
+        raise LogError("path is required: a ROS 1 .bag file or a ROS 2 bag folder (dataset.path=…)")
     bag = user_path(path)
     if not bag.exists():
-        raise ValueError(f"{bag}: no such bag file or ROS 2 bag folder")
+        raise LogError(f"{bag}: no such bag file or ROS 2 bag folder")
     return bag
 
 
@@ -165,7 +164,7 @@ def _imu_streams(
         heading = yaw_of_rotation(world_imu @ rotation.T)
         usable = (rows[:, 10] != -1.0) & np.isfinite(heading)
         if np.count_nonzero(usable) < 2:
-            raise ValueError(
+            raise LogError(
                 f"imu_topic={imu.topic!r} has {np.count_nonzero(usable)} message(s) with an"
                 " orientation (orientation_covariance[0] = -1 or a zero quaternion marks none);"
                 " the compass needs ≥ 2: set compass_from_imu_orientation=false"
@@ -194,7 +193,7 @@ def _navsat_reference(
     status, lat, lon, alt = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3]
     valid = (status >= 0) & np.isfinite(lat) & np.isfinite(lon)
     if np.count_nonzero(valid) < 2:
-        raise ValueError(
+        raise LogError(
             f"navsat_topic={samples.topic!r} has {np.count_nonzero(valid)} valid fix(es) in the"
             " loaded window (status ≥ 0, finite latitude/longitude); a reference needs ≥ 2"
         )
@@ -232,7 +231,7 @@ def _pose_reference(
     finite = np.all(np.isfinite(rows[:, 0:2]), axis=1) & np.isfinite(heading)
     t, rows, heading = t[finite], rows[finite], heading[finite]
     if t.size < 2:
-        raise ValueError(
+        raise LogError(
             f"reference_topic={samples.topic!r} has {t.size} finite pose(s) in the loaded"
             " window; a reference needs ≥ 2"
         )
@@ -288,17 +287,17 @@ def _check_reference_choice(
         if value is not None
     ]
     if len(given) > 1:
-        raise ValueError(
+        raise LogError(
             f"give at most one reference, got {', '.join(given)}; allowed: navsat_topic,"
             " reference_topic or reference_file"
         )
     if navsat_topic is not None and reference_frame != "external":
-        raise ValueError(
+        raise LogError(
             "a NavSatFix reference is in east/north coordinates, not in the odometry frame:"
             " reference_frame must be 'external' with navsat_topic"
         )
     if compass and imu_topic is None:
-        raise ValueError("compass_from_imu_orientation=true needs imu_topic (a sensor_msgs/Imu)")
+        raise LogError("compass_from_imu_orientation=true needs imu_topic (a sensor_msgs/Imu)")
 
 
 def load_rosbag(
@@ -445,7 +444,7 @@ def _enough(
             if window != (None, None)
             else ""
         )
-        raise ValueError(
+        raise LogError(
             f"{bag}: {setting}={topic!r} holds {t.size} message(s) at distinct stamps{where},"
             " need ≥ 2"
         )
@@ -475,7 +474,7 @@ def _reference(
             keep &= full.t <= float(window[1])
         span = _sensor_span_s(samples, t0_ns)
         if np.count_nonzero(keep & (full.t >= span[0]) & (full.t <= span[1])) < 2:
-            raise ValueError(
+            raise LogError(
                 f"{file}: fewer than 2 reference samples in the bag's time span (file times"
                 f" {full.t[0] + t0_ns * 1e-9:.3f}–{full.t[-1] + t0_ns * 1e-9:.3f} s, bag"
                 f" {span[0] + t0_ns * 1e-9:.3f}–{span[1] + t0_ns * 1e-9:.3f} s: the file must be"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fusion_arch.errors import LogError
 from fusion_arch.log import Stream
 
 __all__ = ["crop", "instant_stream", "median_rate_hz", "sorted_unique"]
@@ -17,7 +18,7 @@ __all__ = ["crop", "instant_stream", "median_rate_hz", "sorted_unique"]
 def median_rate_hz(t: np.ndarray) -> float:
     """1 / median sample interval [Hz] of strictly increasing timestamps (N ≥ 2)."""
     if t.size < 2:
-        raise ValueError(f"a stream needs at least 2 samples to measure its rate, got {t.size}")
+        raise LogError(f"a stream needs at least 2 samples to measure its rate, got {t.size}")
     return float(1.0 / np.median(np.diff(t)))
 
 

@@ -300,20 +300,36 @@ def accuracy_vs_rate(ctx: FigureContext) -> tuple[Figure, str, str]:
     return figure, title, caption
 
 
+def _cpu_column(summary: pd.DataFrame) -> str:
+    """``cpu_s_per_sim_s`` where single-run jobs measured it, else ``batch_cpu_s_per_sim_s``."""
+    single = summary.get("cpu_s_per_sim_s_mean")
+    if single is not None and np.isfinite(single.to_numpy(dtype=float)).any():
+        return "cpu_s_per_sim_s"
+    return "batch_cpu_s_per_sim_s"
+
+
 def cost_vs_rate(ctx: FigureContext) -> tuple[Figure, str, str]:
     _require_rates(ctx)
     figure = _new_figure(10, 4.5)
     left, right = figure.subplots(1, 2)
-    drawn = _rate_axes(left, "cpu_s_per_sim_s", "CPU s per simulated s", ctx, loglog=True)
+    cpu = _cpu_column(ctx.summary)
+    drawn = _rate_axes(left, cpu, "CPU s per simulated s", ctx, loglog=True)
     drawn |= _rate_axes(right, "flops_per_sim_s", "flops per simulated s (model)", ctx, True)
     if not drawn:
-        raise NoData("no positive cpu_s_per_sim_s or flops_per_sim_s")
-    left.legend(fontsize="small")
+        raise NoData(f"no positive {cpu} or flops_per_sim_s")
+    for ax in (left, right):
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize="small")
     title = f"Compute cost vs filter rate — {ctx.study}"
     figure.suptitle(title)
+    measured = (
+        "CPU time of one single-run job"
+        if cpu == "cpu_s_per_sim_s"
+        else "CPU time of a batched job per run (jobs of K > 1 runs have no single-run time)"
+    )
     caption = (
-        "CPU time measured on one run (time.process_time), error bars over jobs where a "
-        "configuration ran more than once; flops from the analytic model of each scheme."
+        f"{measured} (time.process_time), error bars over jobs where a configuration ran more"
+        " than once; flops from the analytic model of each scheme."
     )
     return figure, title, caption
 

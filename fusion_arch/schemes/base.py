@@ -52,6 +52,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from fusion_arch.errors import SchemeInputError
 from fusion_arch.estimate import Estimate
 from fusion_arch.filters import make_backend
 from fusion_arch.filters.base import KalmanBackend, UpdateResult
@@ -73,7 +74,7 @@ from fusion_arch.tuning import Tuning
 KINDS = ("direct", "indirect", "baseline")
 
 
-class SchemeError(ValueError):
+class SchemeError(SchemeInputError):
     """The scheme cannot run on this log or with these settings. The message is one line."""
 
 
