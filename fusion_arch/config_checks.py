@@ -18,7 +18,7 @@ Rules (also in the README's table of bad inputs):
   (encoder, else gyro) rate; for simulated sensors also a whole fraction of it (100 Hz sensors
   allow 1, 2, 4, 5, 10, 20, 25, 50, 100). ``filter.backend``: ``numpy`` or ``filterpy``;
   ``filter.sequential_update``: a boolean.
-* ``output.trajectories``: null or ``tum`` (a recorded log without truth or a reference is refused when loaded);
+* ``output.trajectories``: null or ``tum`` (a log without truth or a reference gets its estimates alone);
   ``output.overwrite``: a boolean; ``output.dir`` / ``output.log``: null or a path.
 * ``job.threads``: null (from the launcher's CPUs per job) or a whole number ≥ 1;
   ``job.memory_budget_gb``: null (a fraction of the machine's memory) or a positive number.

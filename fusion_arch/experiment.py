@@ -383,11 +383,6 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
         log = _load_dataset(components)
         _check_rate_for_log(cfg, log)
         align = _align_setting(cfg, log.truth is not None)
-        if tum_dir is not None and log.truth is None and log.reference is None:
-            raise ConfigError(
-                "output.trajectories=tum needs truth or a reference and this log has neither;"
-                " allowed: null"
-            )
         progress(f"{label}: {log.runs} run(s) of the recorded log")
         output = compare_log(
             log,

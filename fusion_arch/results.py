@@ -193,10 +193,9 @@ def export_tum(
       on, so ``evo_ape tum reference.tum run_0000_estimate_at_reference.tum --align`` reproduces
       it for ``metrics.align=se2`` (``--align_origin`` for ``first_pose``, neither for ``none``).
 
-    Times are the log's (seconds from its start).
+    A log with neither truth nor a reference (a bag recorded without ground truth) gets the
+    estimates alone. Times are the log's (seconds from its start).
     """
-    if log.truth is None and log.reference is None:
-        raise ValueError("TUM export needs truth or a reference in the log")
     folder = out_dir / "trajectories"
     count = estimate.runs if runs is None else min(runs, estimate.runs)
     indices = [int(i) for i in log.meta.get("run_indices", range(estimate.runs))]

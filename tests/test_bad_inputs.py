@@ -84,7 +84,6 @@ CASES = [
     ("rate-too-high", ["filter.rate_hz=200"], "filter.rate_hz=200 exceeds the 100 Hz navigation rate"),
     ("backend", ["filter.backend=cuda"], "filter.backend='cuda' is not allowed; allowed: numpy, filterpy"),
     ("trajectories", ["output.trajectories=foo"], "output.trajectories='foo' is not allowed; allowed: null, tum"),
-    ("tum-without-truth", ["dataset=jackal_test2", "output.trajectories=tum"], "output.trajectories=tum needs truth or a reference and this log has neither"),
     ("unwritable-dir", ["output.dir={file}/sub"], "is not a writable folder (Not a directory); allowed: a folder you can write"),
     ("existing-log", ["task=simulate", "output.log={existing}"], "exists; allowed: a new file name, or output.overwrite=true to replace it"),
     ("simulate-too-big", ["task=simulate", "mc.runs=1000000", "job.memory_budget_gb=4"], "mc.runs=1000000 needs about 455.8 GiB for one saved log, more than the memory budget of 4.0 GiB"),

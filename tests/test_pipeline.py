@@ -98,10 +98,13 @@ def test_renamed_scheme_runs_and_carries_its_name(tmp_path: Path) -> None:
     )
     table = pd.read_parquet(tmp_path / "results.parquet")
     assert set(table["scheme"]) == {"my_variant"}
-    assert table["flops_per_sim_s"].isna().all()  # the cost model is keyed by scheme name
-    meta = json.loads((tmp_path / "meta.json").read_text())
-    assert any("no flop model for scheme 'my_variant'" in note for note in meta["notes"])
-    assert np.isfinite(result["results"]["final_err_m"]).all()
+    # the cost model reads the sizes the scheme declares, not its name
+    original = _run(["scheme=indirect_feedback", "mc.runs=2", f"output.dir={tmp_path / 'o'}"])
+    assert np.isfinite(table["flops_per_sim_s"]).all()
+    np.testing.assert_array_equal(table["flops_per_sim_s"], original["results"]["flops_per_sim_s"])
+    np.testing.assert_array_equal(
+        result["results"]["final_err_m"], original["results"]["final_err_m"]
+    )
 
 
 def test_results_match_the_schema_and_meta_records_threads(tmp_path: Path) -> None:
