@@ -96,8 +96,10 @@ def config_hash(cfg: DictConfig | Mapping[str, Any]) -> str:
 def sweep_jobs(config: DictConfig) -> list[list[str]] | None:
     """Every job's overrides, in job-number order, as Hydra's basic sweeper will launch them.
 
-    None when the sweeper is not the basic one or the overrides need Hydra's config loader
-    (``glob(…)``): the sweep then has no job list and the report counts only the folders.
+    ``glob(…)`` sweeps (``scheme: glob(*)`` in the studies) are expanded with the running Hydra's
+    config loader, as the sweeper expands them. None when the sweeper is not the basic one or the
+    overrides cannot be parsed: the sweep then has no job list and the report counts only the
+    folders.
     """
     sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
     if sweeper and not str(sweeper).endswith("BasicSweeper"):
@@ -109,11 +111,21 @@ def sweep_jobs(config: DictConfig) -> list[list[str]] | None:
         params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
         arguments = [f"{k}={v}" for k, v in params.items()]
         arguments += [str(o) for o in OmegaConf.select(config, "hydra.overrides.task") or []]
-        overrides = OverridesParser.create().parse_overrides(arguments)
+        overrides = OverridesParser.create(config_loader=_config_loader()).parse_overrides(
+            arguments
+        )
         batches = BasicSweeper.split_arguments(overrides, None)
     except Exception:  # glob sweeps and other sweepers: no job list
         return None
     return [list(job) for batch in batches for job in batch]
+
+
+def _config_loader() -> Any:
+    """The running Hydra's config loader (None outside a Hydra run: no glob expansion)."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    hydra_instance = GlobalHydra.instance()
+    return hydra_instance.config_loader() if hydra_instance.is_initialized() else None
 
 
 def sweep_identity(jobs: Sequence[Sequence[str]] | None, base: Sequence[str]) -> str:

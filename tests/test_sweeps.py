@@ -3,6 +3,7 @@ worker behind and resumes to the uninterrupted sweep's results row for row."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import signal
@@ -195,3 +196,19 @@ def test_killed_sweep_leaves_no_worker_and_resumes_to_the_same_rows(
         assert (folder / name / "meta.json").read_bytes() == meta, f"job {name} was redone"
     pd.testing.assert_frame_equal(_results(folder), uninterrupted)
     assert load_sweep(folder).complete
+
+
+def test_a_glob_sweep_has_a_job_list_naming_every_config_of_the_group(tmp_path: Path) -> None:
+    """The studies sweep ``scheme: glob(*)``: the job list expands it as Hydra's sweeper does, so
+    the report can say "N of M jobs" for them too."""
+    from fusion_arch.paths import CONFIG_MODULE
+
+    folder = tmp_path / "sweep"
+    result = sweep(folder, "scheme=glob(*)", "mc.runs=1", "hydra/launcher=basic")
+    assert result.returncode == 0, result.stderr
+    conf = Path(importlib.import_module(CONFIG_MODULE).__file__).parent
+    schemes = sorted(p.stem for p in conf.glob("scheme/*.yaml"))
+    manifest = json.loads((folder / "sweep.json").read_text())
+    assert [j["overrides"][0] for j in manifest["jobs"]] == [f"scheme={s}" for s in schemes]
+    report = load_sweep(folder)
+    assert report.complete and report.coverage() == f"{len(schemes)} of {len(schemes)} jobs"
