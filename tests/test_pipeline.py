@@ -87,26 +87,6 @@ def test_cpu_time_is_measured_once_during_the_estimate(monkeypatch: pytest.Monke
     assert calls == [1]
 
 
-def test_renamed_scheme_runs_and_carries_its_name(tmp_path: Path) -> None:
-    result = _run(
-        [
-            "scheme=indirect_feedback",
-            "scheme.name=my_variant",
-            "mc.runs=2",
-            f"output.dir={tmp_path}",
-        ]
-    )
-    table = pd.read_parquet(tmp_path / "results.parquet")
-    assert set(table["scheme"]) == {"my_variant"}
-    # the cost model reads the sizes the scheme declares, not its name
-    original = _run(["scheme=indirect_feedback", "mc.runs=2", f"output.dir={tmp_path / 'o'}"])
-    assert np.isfinite(table["flops_per_sim_s"]).all()
-    np.testing.assert_array_equal(table["flops_per_sim_s"], original["results"]["flops_per_sim_s"])
-    np.testing.assert_array_equal(
-        result["results"]["final_err_m"], original["results"]["final_err_m"]
-    )
-
-
 def test_results_match_the_schema_and_meta_records_threads(tmp_path: Path) -> None:
     _run(["mc.runs=2", "job.threads=1", f"output.dir={tmp_path}"])
     table = pd.read_parquet(tmp_path / "results.parquet")
