@@ -416,6 +416,7 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
     written = _write(cfg, out_dir, output, hashed, threads.source, blas, started)
     table = output.table
     progress(f"{label}: mean final error {table['final_err_m'].mean():.3f} m; wrote {out_dir}")
+    warn_divergence(label, table)
     return {
         "task": "compare",
         "results": table,
@@ -424,6 +425,19 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
         "written": written,
         "alignment": output.alignment,
     }
+
+
+def warn_divergence(label: str, table: Any) -> None:
+    """A warning (stderr and the job's log, also under CI) when runs are flagged diverged: the
+    estimate of a diverged run is not a filter's estimate (``fusion_arch.metrics.divergence``)."""
+    if "diverged" not in table or not table["diverged"].astype(bool).any():
+        return
+    flagged = table[table["diverged"].astype(bool)]
+    reasons = sorted({r for text in flagged["diverged_reason"] for r in str(text).split("; ") if r})
+    logger.warning(
+        f"{label}: {len(flagged)} of {len(table)} run(s) diverged"
+        f" ({'; '.join(reasons) or 'no reason recorded'}); their estimates are not usable"
+    )
 
 
 def _align_setting(cfg: DictConfig, has_truth: bool) -> str:
