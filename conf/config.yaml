@@ -4,6 +4,9 @@ defaults:
   - scenario: paper_corridor
   - sensors: mems_2012
   - scheme: indirect_feedback
+  # what the filter assumes about its sensors (conf/tuning/): matched to the sensor grade by
+  # default; tuning=identified estimates it from a recorded log; scaled_third / scaled_x3 mis-tune
+  - tuning: matched
   # a recorded log instead of a simulation: dataset=librsf_indoor_uwb (scored against its reference)
   - dataset: null
   - gating: field_strength
@@ -15,6 +18,8 @@ defaults:
   - faults: none
   # what a job may use of its machine: BLAS threads, memory budget (runner settings)
   - job: default
+  # one (dataset, filter rate) case of experiment=real_logs (conf/real_log/); none by default
+  - real_log: null
   - _self_
   # studies: conf/experiment/<name>.yaml (# @package _global_), e.g. experiment=paper_reproduction
   - experiment: null
@@ -27,6 +32,8 @@ defaults:
 #     Hydra's job folder); output.trajectories=tum also writes TUM files per run for evo.
 #   simulate: generate the SensorLog only, print its summary and save it to output.log (relative
 #     paths resolve against the job's output folder).
+#   identify: estimate the noise of a recorded log (dataset=…) and write it as an editable tuning
+#     YAML to output.tuning; read it back with tuning=file tuning.path=….
 task: compare
 
 #   output.overwrite=true: replace an existing output.log, or a sweep folder (hydra.sweep.dir)
@@ -43,6 +50,7 @@ metrics:
 output:
   dir: null
   log: sensorlog.npz
+  tuning: tuning.yaml
   trajectories: null
   overwrite: false
 

@@ -3,14 +3,15 @@
 Every check raises :class:`~fusion_arch.errors.ConfigError` with one line that names the key, the
 value given and what is allowed. :func:`check_config` covers the keys the runner reads itself
 (``task``, ``mc``, ``filter``, ``output``, ``job``, ``debug``); the component groups
-(``scenario``, ``sensors``, ``scheme``, ``gating``, ``dataset``, ``plausibility``, ``faults``)
+(``scenario``, ``sensors``, ``scheme``, ``gating``, ``dataset``, ``plausibility``, ``faults``,
+``tuning``)
 check their own values when they are built (:func:`fusion_arch.experiment.instantiate_components`,
 still before any simulation), and :func:`check_filter_rate` checks the filter rate against the
 sensor rates of the built sensor suite or of a loaded log.
 
 Rules (also in the README's table of bad inputs):
 
-* ``task``: ``compare`` or ``simulate``.
+* ``task``: ``compare``, ``simulate`` or ``identify``.
 * ``mc.runs``: a whole number from 1 to :data:`MAX_RUNS` (``1.5``, ``abc``, ``true`` are refused,
   not rounded); ``mc.seed``: a whole number from 0 to 2**63 − 1; ``mc.first_run``: a whole
   number ≥ 0.
@@ -19,7 +20,7 @@ Rules (also in the README's table of bad inputs):
   allow 1, 2, 4, 5, 10, 20, 25, 50, 100). ``filter.backend``: ``numpy`` or ``filterpy``;
   ``filter.sequential_update``: a boolean.
 * ``output.trajectories``: null or ``tum`` (a recorded log without truth or a reference is refused when loaded);
-  ``output.overwrite``: a boolean; ``output.dir`` / ``output.log``: null or a path.
+  ``output.overwrite``: a boolean; ``output.dir`` / ``output.log`` / ``output.tuning``: null or a path.
 * ``job.threads``: null (from the launcher's CPUs per job) or a whole number ≥ 1;
   ``job.memory_budget_gb``: null (a fraction of the machine's memory) or a positive number.
 """
@@ -50,7 +51,7 @@ __all__ = [
     "check_writable_folder",
 ]
 
-TASKS = ("compare", "simulate")
+TASKS = ("compare", "simulate", "identify")
 BACKENDS = ("numpy", "filterpy")
 TRAJECTORY_FORMATS = ("tum",)
 #: The largest number of Monte Carlo runs of one job (a typo guard: 1e9 runs would take years).
@@ -138,7 +139,7 @@ def _check_filter_keys(cfg: DictConfig) -> None:
 
 
 def _check_output(cfg: DictConfig) -> None:
-    for key in ("output.dir", "output.log"):
+    for key in ("output.dir", "output.log", "output.tuning"):
         _path_or_null(key, _select(cfg, key))
     one_of("output.trajectories", _select(cfg, "output.trajectories"), TRAJECTORY_FORMATS, True)
     overwrite = _select(cfg, "output.overwrite")

@@ -15,6 +15,7 @@ end the sweep exits with status 1 and one line naming the failed jobs (:mod:`fus
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import sys
@@ -62,7 +63,7 @@ from fusion_arch.schemes.base import FilterSettings, Scheme
 from fusion_arch.sensors.base import SensorSuite
 from fusion_arch.simulation import simulate
 from fusion_arch.sweep import SweepIncomplete, clear_job, config_hash, is_complete, write_error
-from fusion_arch.tuning import matched_tuning
+from fusion_arch.tuning import Tuning, TuningChoice, save_tuning, tuning_document
 
 __all__ = [
     "TASKS",
@@ -98,6 +99,9 @@ class Components:
     dataset: tuple[str, Callable[[], SensorLog]] | None = None
     plausibility: PlausibilityCheck = field(default_factory=PlausibilityCheck)
     faults: FaultInjection = field(default_factory=FaultInjection)
+    #: where the filter's assumptions come from (conf/tuning) and what they resolved to
+    tuning_choice: TuningChoice = field(default_factory=TuningChoice)
+    tuning: Tuning | None = None
 
 
 def _config_error(group: str, exc: BaseException) -> ConfigError | None:
@@ -127,14 +131,15 @@ def instantiate_scheme(
     filter_settings: FilterSettings,
     gating: CompassGate,
     sensors: SensorSuite,
+    tuning: Tuning | None = None,
 ) -> Scheme:
     """A scheme from its YAML plus the shared parts the runner injects: filter settings, the
-    compass gate and the tuning (here matched to the sensor grade)."""
+    compass gate and the tuning (``conf/tuning``; None: matched to the sensor grade)."""
     factory = _instantiate("scheme", scheme_cfg, _partial_=True)
+    if tuning is None:
+        tuning = TuningChoice().resolve(sensors)
     try:
-        scheme = factory(
-            filter_settings=filter_settings, gating=gating, tuning=matched_tuning(sensors)
-        )
+        scheme = factory(filter_settings=filter_settings, gating=gating, tuning=tuning)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"scheme: {one_line(exc)}") from exc
     if not isinstance(scheme, Scheme):
@@ -174,15 +179,53 @@ def instantiate_components(cfg: DictConfig) -> Components:
         if OmegaConf.select(cfg, "faults") is not None
         else FaultInjection()
     )
-    scheme = None
-    if OmegaConf.select(cfg, "scheme") is not None:
-        scheme = instantiate_scheme(cfg.scheme, filter_settings, gating, sensors)
+    tuning_cfg = OmegaConf.select(cfg, "tuning")
+    missing = sorted(OmegaConf.missing_keys(tuning_cfg)) if tuning_cfg is not None else []
+    if missing:
+        raise ConfigError(
+            f"tuning.{missing[0]} is required by this tuning; allowed: tuning.{missing[0]}=<value>"
+        )
+    choice = (
+        _instantiate("tuning", cfg.tuning, _convert_="all")
+        if OmegaConf.select(cfg, "tuning") is not None
+        else TuningChoice()
+    )
+    if not isinstance(choice, TuningChoice):
+        raise ConfigError(f"tuning._target_={cfg.tuning.get('_target_')} is not a TuningChoice")
     dataset = None
     if OmegaConf.select(cfg, "dataset") is not None:
         dataset = instantiate_dataset(cfg.dataset)
+    tuning = None
+    if choice.needs_log and dataset is not None and cfg.task == "compare":
+        dataset = (dataset[0], functools.cache(dataset[1]))  # read once: identify, then compare
+        log = faults.apply(_read_dataset(*dataset))
+        tuning = _resolve_tuning(choice, sensors, log)
+    elif not choice.needs_log:
+        tuning = _resolve_tuning(choice, sensors, None)
+    elif cfg.task == "compare":
+        _resolve_tuning(choice, sensors, None)  # the one-line refusal: no log to identify from
+    scheme = None
+    if OmegaConf.select(cfg, "scheme") is not None and tuning is not None:
+        scheme = instantiate_scheme(cfg.scheme, filter_settings, gating, sensors, tuning)
     return Components(
-        scenario, sensors, gating, filter_settings, scheme, dataset, plausibility, faults
+        scenario,
+        sensors,
+        gating,
+        filter_settings,
+        scheme,
+        dataset,
+        plausibility,
+        faults,
+        choice,
+        tuning,
     )
+
+
+def _resolve_tuning(choice: TuningChoice, sensors: SensorSuite, log: SensorLog | None) -> Tuning:
+    try:
+        return choice.resolve(sensors, log)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"tuning: {one_line(exc)}") from exc
 
 
 def load_sensorlog(path: str) -> SensorLog:
@@ -276,7 +319,10 @@ def _check_rate_for_log(cfg: DictConfig, log: SensorLog) -> None:
 
 def _load_dataset(components: Components) -> SensorLog:
     assert components.dataset is not None
-    name, load = components.dataset
+    return _read_dataset(*components.dataset)
+
+
+def _read_dataset(name: str, load: Callable[[], SensorLog]) -> SensorLog:
     try:
         return load()
     except OSError as exc:
@@ -301,7 +347,39 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     components = instantiate_components(cfg)
     if cfg.task == "simulate":
         return _simulate_task(cfg, components)
+    if cfg.task == "identify":
+        return _identify_task(cfg, components)
     return _compare(cfg, components)
+
+
+def _identify_task(cfg: DictConfig, components: Components) -> dict[str, Any]:
+    """Identify the noise of a recorded log and write it as an editable tuning YAML."""
+    from fusion_arch.identification import identify_tuning
+
+    if components.dataset is None:
+        raise ConfigError(
+            "task=identify estimates the noise of a recorded log; allowed: dataset=<a"
+            " conf/dataset entry> (dataset=sensorlog dataset.path=… for a saved simulation)"
+        )
+    path = _output_path(cfg, "tuning")
+    if path is None:
+        raise ConfigError("task=identify writes output.tuning; allowed: output.tuning=<file.yaml>")
+    check_writable_file("output.tuning", path, bool(cfg.output.get("overwrite", False)))
+    log = components.faults.apply(_load_dataset(components))
+    choice = components.tuning_choice
+    try:
+        settings = choice.settings() if choice.kind == "identified" else None
+        result = identify_tuning(log, settings, name=f"identified:{components.dataset[0]}")
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"tuning: {one_line(exc)}") from exc
+    provenance = {
+        "dataset": components.dataset[0],
+        "figures": {k: float(v) for k, v in result.figures.items()},
+        "methods": dict(result.notes),
+        "git_revision": git_revision(),
+    }
+    save_tuning(result.tuning, path, provenance)
+    return {"task": "identify", "identification": result, "tuning_path": path}
 
 
 def _simulate_task(cfg: DictConfig, components: Components) -> dict[str, Any]:
@@ -418,7 +496,7 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
         )
     for note in output.notes:
         progress(f"{label}: {note}")
-    written = _write(cfg, out_dir, output, hashed, threads.source, blas, started)
+    written = _write(cfg, out_dir, output, hashed, threads.source, blas, started, components.tuning)
     table = output.table
     progress(f"{label}: mean final error {table['final_err_m'].mean():.3f} m; wrote {out_dir}")
     return {
@@ -452,10 +530,21 @@ def _write(
     thread_source: str,
     blas: dict[str, Any],
     started: float,
+    tuning: Tuning | None = None,
 ) -> list[Path]:
     if out_dir is None:
         return []
+    extra: dict[str, Any] = {}
+    if (
+        tuning is not None
+    ):  # what the filter assumed (the tuning file format, fusion_arch/tuning.py)
+        extra["tuning"] = tuning_document(tuning)
+    if output.estimate is not None and output.log is not None and output.log.truth is None:
+        # a recorded log: the estimate's last pose per run, x [m], y [m], θ [rad] in the log's
+        # odometry frame (to compare with another estimator's final pose on the same log)
+        extra["final_pose"] = output.estimate.pose[:, -1, :].tolist()
     meta = {
+        **extra,
         "config": OmegaConf.to_container(cfg, resolve=True),
         "config_hash": hashed,
         "job": _job_info(),
@@ -476,6 +565,11 @@ def _write(
 
 def report(result: dict[str, Any]) -> None:
     """Print what a job produced."""
+    if result["task"] == "identify":
+        for key, value in result["identification"].figures.items():
+            print(f"{key}: {value:.6g}")
+        print(f"saved: {result['tuning_path']}")
+        return
     if result["task"] == "simulate":
         print(result["log"].summary())
         if result.get("log_path") is not None:

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -145,3 +147,209 @@ def matched_tuning(sensors: SensorSuite) -> Tuning:
         priors=sensors.parameter_priors(),
         parameter_random_walk=walk,
     )
+
+
+# ---------------------------------------------------------------------------- the tuning group
+#: ``tuning.kind`` of conf/tuning/*.yaml.
+TUNING_KINDS: tuple[str, ...] = ("matched", "identified", "file")
+TUNING_FORMAT = "fusion_arch.tuning"
+TUNING_FORMAT_VERSION = 1
+#: Units of the NoiseSpec fields in a tuning file, per stream (written into its header).
+STREAM_UNITS = {
+    "encoders": "m/s",
+    "gyro": "rad/s",
+    "accelerometer": "m/s^2",
+    "magnetometer": "T",
+    "compass": "rad",
+}
+
+
+@dataclass(frozen=True)
+class TuningChoice:
+    """A ``conf/tuning`` entry: where the filter's assumptions come from.
+
+    * ``matched``: the sensor grade's own figures (:func:`matched_tuning`), every white-noise level
+      times ``noise_factor`` (1: exactly the matched tuning; ⅓ and 3: the mis-tuning study);
+    * ``identified``: estimated from the recorded log itself (:mod:`fusion_arch.identification`,
+      ``identification`` holds its settings), times ``noise_factor``;
+    * ``file``: read from a tuning YAML (``path``; written by ``task=identify``), times
+      ``noise_factor``.
+    """
+
+    kind: str = "matched"
+    noise_factor: float = 1.0
+    path: str | None = None
+    identification: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in TUNING_KINDS:
+            raise ValueError(
+                f"tuning.kind must be one of {', '.join(TUNING_KINDS)}, got {self.kind!r}"
+            )
+        f = self.noise_factor
+        if isinstance(f, bool) or not isinstance(f, int | float) or not (np.isfinite(f) and f > 0):
+            raise ValueError(f"tuning.noise_factor must be a positive number, got {f!r}")
+        if self.kind == "file" and not self.path:
+            raise ValueError(
+                "tuning=file needs tuning.path=<a tuning YAML written by task=identify>"
+            )
+        if self.identification is not None and not isinstance(self.identification, Mapping):
+            raise ValueError("tuning.identification must be a mapping of settings")
+
+    @property
+    def needs_log(self) -> bool:
+        return self.kind == "identified"
+
+    def settings(self) -> Any:
+        from fusion_arch.identification import IdentificationSettings
+
+        return IdentificationSettings.from_mapping(self.identification)
+
+    def resolve(self, sensors: SensorSuite, log: Any = None) -> Tuning:
+        """The Tuning this choice stands for (``log``: the recorded log, for ``identified``)."""
+        if self.kind == "matched":
+            tuning = matched_tuning(sensors)
+        elif self.kind == "file":
+            tuning = load_tuning(Path(str(self.path)).expanduser())
+        else:
+            if log is None:
+                raise ValueError(
+                    "tuning=identified estimates the noise from a recorded log and needs one;"
+                    " allowed: dataset=<a conf/dataset entry>, or tuning=matched for a simulation"
+                )
+            from fusion_arch.identification import identify_tuning
+
+            tuning = identify_tuning(log, self.settings()).tuning
+        return tuning if self.noise_factor == 1.0 else tuning.scaled(self.noise_factor)
+
+
+def _spec_document(spec: NoiseSpec) -> dict[str, Any]:
+    return {
+        "sample_period_s": float(spec.sample_period_s),
+        "per_sample_std": [float(x) for x in np.atleast_1d(spec.per_sample_std)],
+        "white_std": [float(x) for x in np.atleast_1d(spec.white_std)],
+        "bias_random_walk": [float(x) for x in np.atleast_1d(spec.bias_random_walk)],
+        "count_length": float(spec.count_length),
+        "bias_correlation_time_s": (
+            None if spec.bias_correlation_time_s is None else float(spec.bias_correlation_time_s)
+        ),
+    }
+
+
+def tuning_document(tuning: Tuning, provenance: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """A plain mapping of ``tuning`` (what :func:`save_tuning` writes, :func:`tuning_from_document`
+    reads); ``provenance`` is kept under ``identification`` and ignored when read back."""
+    document: dict[str, Any] = {
+        "format": TUNING_FORMAT,
+        "version": TUNING_FORMAT_VERSION,
+        "name": tuning.name,
+        "noise": {stream: _spec_document(spec) for stream, spec in tuning.noise.items()},
+        "priors": {
+            name: {"mean": float(p.mean), "std": float(p.std)} for name, p in tuning.priors.items()
+        },
+        "parameter_random_walk": {k: float(v) for k, v in tuning.parameter_random_walk.items()},
+    }
+    if provenance:
+        document["identification"] = dict(provenance)
+    return document
+
+
+_SPEC_KEYS = {f for f in NoiseSpec.__dataclass_fields__}
+
+
+def tuning_from_document(document: Any, source: str = "tuning") -> Tuning:
+    """The Tuning of a mapping written by :func:`tuning_document`; ValueError names the bad key."""
+    if not isinstance(document, Mapping) or document.get("format") != TUNING_FORMAT:
+        raise ValueError(f"{source}: not a fusion_arch tuning file (format: {TUNING_FORMAT})")
+    if document.get("version") != TUNING_FORMAT_VERSION:
+        raise ValueError(
+            f"{source}: tuning file version {document.get('version')!r}; this version reads"
+            f" {TUNING_FORMAT_VERSION}"
+        )
+    noise: dict[str, NoiseSpec] = {}
+    for stream, spec in (document.get("noise") or {}).items():
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"{source}: noise.{stream} must be a mapping")
+        unknown = sorted(set(spec) - _SPEC_KEYS)
+        missing = sorted({"sample_period_s", "per_sample_std"} - set(spec))
+        if unknown or missing:
+            raise ValueError(
+                f"{source}: noise.{stream}: unknown keys {unknown}, missing keys {missing};"
+                f" allowed: {', '.join(sorted(_SPEC_KEYS))}"
+            )
+        try:
+            per_sample = np.asarray(spec["per_sample_std"], dtype=float)
+            white = np.asarray(spec.get("white_std", per_sample), dtype=float)
+            walk = np.asarray(spec.get("bias_random_walk", np.zeros_like(per_sample)), dtype=float)
+            period = float(spec["sample_period_s"])
+            count = float(spec.get("count_length", 0.0))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{source}: noise.{stream}: numbers expected ({exc})") from exc
+        values = np.concatenate([per_sample.ravel(), white.ravel(), walk.ravel(), [count]])
+        if not (np.all(np.isfinite(values)) and np.all(values >= 0)) or not period > 0:
+            raise ValueError(
+                f"{source}: noise.{stream}: noise figures must be finite and ≥ 0 and"
+                " sample_period_s > 0"
+            )
+        correlation = spec.get("bias_correlation_time_s")
+        noise[str(stream)] = NoiseSpec(
+            sample_period_s=period,
+            per_sample_std=per_sample,
+            white_std=white,
+            bias_random_walk=walk,
+            count_length=count,
+            bias_correlation_time_s=None if correlation is None else float(correlation),
+        )
+    priors: dict[str, ParameterPrior] = {}
+    for name, prior in (document.get("priors") or {}).items():
+        if not isinstance(prior, Mapping) or set(prior) - {"mean", "std"}:
+            raise ValueError(f"{source}: priors.{name} must be {{mean: …, std: …}}")
+        priors[str(name)] = ParameterPrior(
+            float(prior.get("mean", 0.0)), float(prior.get("std", 0.0))
+        )
+    walk_doc = {str(k): float(v) for k, v in (document.get("parameter_random_walk") or {}).items()}
+    bad = [k for k, v in walk_doc.items() if not (np.isfinite(v) and v >= 0)]
+    if bad:
+        raise ValueError(f"{source}: parameter_random_walk {bad} must be finite and ≥ 0")
+    return Tuning(
+        name=str(document.get("name", "file")),
+        noise=noise,
+        priors=priors,
+        parameter_random_walk=walk_doc,
+    )
+
+
+TUNING_HEADER = """\
+# fusion_arch tuning: what a filter ASSUMES about its sensors (tuning=file tuning.path=<this file>).
+# Edit freely. Units: noise.<stream> figures are in the stream's unit per sample at
+# sample_period_s (encoders m/s, gyro rad/s, accelerometer m/s^2, compass rad); count_length [m]
+# is an encoder tick (0: white noise only); bias_random_walk [unit/s/sqrt(s)];
+# priors: mean/std of the calibration parameters in correction form corrected = (1 + s)*raw + b
+# (s dimensionless, b in the stream's unit; s_track: true track = (1 + s_track) * nominal);
+# parameter_random_walk [unit/sqrt(s)]. The identification section records how each figure was
+# obtained and is not read back.
+"""
+
+
+def save_tuning(tuning: Tuning, path: Path, provenance: Mapping[str, Any] | None = None) -> None:
+    """Write ``tuning`` as an editable YAML (header comment with the units)."""
+    import yaml
+
+    text = yaml.safe_dump(tuning_document(tuning, provenance), sort_keys=False, allow_unicode=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(TUNING_HEADER + text, encoding="utf-8")
+
+
+def load_tuning(path: Path) -> Tuning:
+    """The Tuning of a YAML written by :func:`save_tuning` (ValueError: one line naming the fault)."""
+    import yaml
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"tuning.path={path}: cannot read ({exc.strerror or exc})") from exc
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"tuning.path={path}: not YAML ({str(exc).splitlines()[0]})") from exc
+    return tuning_from_document(document, f"tuning.path={path}")

@@ -156,7 +156,7 @@ def test_every_study_composes_and_sweeps_existing_options(study: str) -> None:
     assert params, "a study sweeps something"
     for key, values in params.items():
         group = str(key)
-        if group in GROUPS:
+        if group in GROUPS or (config_dir() / group).is_dir():  # a config group (real_log, …)
             for option in _swept_options(group, str(values)):
                 assert option in _options(group), f"{study}: {group}={option} has no YAML"
         else:

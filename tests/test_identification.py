@@ -1,0 +1,204 @@
+"""Noise identification (tuning=identified) recovers a simulated sensor grade's own noise.
+
+The log is simulated with a known grade (conf/sensors); identification sees only the SensorLog's
+streams (its truth is used here by the test alone, to state what should come out). Tolerances are
+those of the estimators on this log's length, stated per figure: 15 % for white noise read from
+hundreds to thousands of samples (the relative std of a std estimate from n samples is 1/√(2n),
+≈ 2–5 % here, plus the estimator's bias from the signal), and 3 stated prior stds for biases.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from fusion_arch.identification import (
+    IdentificationSettings,
+    allan_random_walks,
+    identify_tuning,
+    robust_white_std,
+    stationary_intervals,
+)
+from fusion_arch.log import SENSOR_PARAMETERS, SensorLog
+from fusion_arch.simulation import simulate
+from fusion_arch.tuning import matched_tuning
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+
+
+@cache
+def _sensors(grade: str):
+    return instantiate(OmegaConf.load(CONF / "sensors" / f"{grade}.yaml"))
+
+
+@cache
+def _log(grade: str, seed: int = 7) -> SensorLog:
+    """30 s standing, a loop of straights and arcs, 20 s standing, more turning; no magnetic
+    disturbance (the compass's noise alone)."""
+    spec = OmegaConf.load(CONF / "scenario" / "paper_corridor.yaml")
+    spec.name = "identification_loop"
+    spec.primitives = [
+        {"type": "stop", "duration_s": 30.0},
+        {"type": "straight", "distance_m": 4.0, "speed_mps": 0.4},
+        {"type": "arc", "radius_m": 1.0, "angle_deg": 180.0, "speed_mps": 0.3},
+        {"type": "straight", "distance_m": 4.0, "speed_mps": 0.4},
+        {"type": "arc", "radius_m": 0.8, "angle_deg": 180.0, "speed_mps": 0.3},
+        {"type": "stop", "duration_s": 20.0},
+        {"type": "arc", "radius_m": 1.5, "angle_deg": -270.0, "speed_mps": 0.35},
+        {"type": "straight", "distance_m": 3.0, "speed_mps": 0.4},
+        {"type": "stop", "duration_s": 5.0},
+    ]
+    spec.magnetic_environment.dipoles = []
+    return simulate(instantiate(spec), _sensors(grade), runs=1, seed=seed)
+
+
+def _identified(grade: str):
+    return identify_tuning(_log(grade))
+
+
+def test_stationary_segments_are_the_stops() -> None:
+    log = _log("mems_2012_white_encoders")
+    intervals = stationary_intervals(log.streams["encoders"], 0.01, 2.0, 0.25)
+    # three stops of 30 s, 20 s and 5 s; the first starts at the log's start
+    assert len(intervals) == 3
+    lengths = [t1 - t0 for t0, t1 in intervals]
+    assert lengths[0] == pytest.approx(29.5, abs=0.3)
+    assert lengths[1] == pytest.approx(19.5, abs=0.6)
+    assert lengths[2] == pytest.approx(4.5, abs=0.6)
+    truth = log.truth
+    for t0, t1 in intervals:
+        inside = (truth.t >= t0) & (truth.t <= t1)
+        assert np.all(np.abs(truth.v[inside]) < 1e-9)
+
+
+@pytest.mark.parametrize("grade", ["mems_2012_white_encoders", "mems_modern"])
+def test_gyro_and_accelerometer_noise_recovered(grade: str) -> None:
+    matched = matched_tuning(_sensors(grade))
+    tuning = _identified(grade).tuning
+    assert tuning.gyro_noise_density == pytest.approx(matched.gyro_noise_density, rel=0.15)
+    assert tuning.accel_noise_density == pytest.approx(matched.accel_noise_density, rel=0.15)
+
+
+@pytest.mark.parametrize("grade", ["mems_2012_white_encoders", "mems_modern"])
+def test_biases_recovered_within_their_stated_prior(grade: str) -> None:
+    log = _log(grade)
+    tuning = _identified(grade).tuning
+    truth = log.truth.sensor_parameters
+    for name in ("b_gyro", "b_acc_x", "b_acc_y"):
+        prior = tuning.priors[name]
+        true_value = float(np.atleast_1d(truth[name])[0])
+        # the drifting bias's value at the first stationary segment is what is measured
+        track = log.truth.sensor_parameter_tracks.get(name)
+        if track is not None:
+            true_value = float(np.mean(track[0]))
+        assert abs(prior.mean - true_value) <= 3 * prior.std, name
+        # and the prior is informative: narrower than the grade's own turn-on prior
+        assert prior.std < _sensors(grade).parameter_priors()[name].std, name
+
+
+def test_white_encoder_noise_recovered() -> None:
+    tuning = _identified("mems_2012_white_encoders").tuning
+    assert tuning.encoder_speed_std == pytest.approx(0.008, rel=0.15)  # m/s, the grade's figure
+
+
+def test_compass_noise_recovered() -> None:
+    sensors = _sensors("mems_2012_white_encoders")
+    tuning = _identified("mems_2012_white_encoders").tuning
+    assert tuning.compass_std == pytest.approx(matched_tuning(sensors).compass_std, rel=0.15)
+
+
+def test_track_scale_from_gyro_ratio() -> None:
+    log = _log("mems_2012_white_encoders", seed=11)
+    tuning = identify_tuning(log).tuning
+    expected, true_gyro = _raw_track_ratio(log, 1.0)
+    # the ratio confounds the gyro's scale error (1 + s_gyro)^±1; 1 % for the rest
+    assert abs((1.0 + tuning.priors["s_track"].mean) - expected) <= expected * (
+        abs(true_gyro) + 0.01
+    )
+    assert tuning.priors["s_track"].std >= 0.05
+
+
+def _raw_track_ratio(log: SensorLog, overstatement: float) -> tuple[float, float]:
+    """(1 + s_track) that raw wheel speeds show — the true track scale over the mean wheel scale
+    (raw = true / (1 + s)), times how much the encoders overstate turns — and s_gyro."""
+    p = {k: float(np.atleast_1d(v)[0]) for k, v in log.truth.sensor_parameters.items()}
+    mean_wheel = 1.0 + 0.5 * (p["s_left"] + p["s_right"])
+    return overstatement * (1.0 + p["s_track"]) / mean_wheel, p["s_gyro"]
+
+
+def test_identification_never_reads_truth() -> None:
+    log = _log("mems_2012_white_encoders")
+    blind = SensorLog(
+        streams=log.streams,
+        initial_pose=log.initial_pose,
+        nominal_track_width_m=log.nominal_track_width_m,
+    )
+    a = identify_tuning(log)
+    b = identify_tuning(blind)
+    assert a.figures == b.figures
+
+
+def test_skid_steer_track_width_identified() -> None:
+    """A log whose encoders overstate every turn 3× (a skid steer) gets s_track ≈ 2."""
+    log = _log("mems_2012_white_encoders")
+    enc = log.streams["encoders"]
+    v = enc.values.copy()
+    mean = 0.5 * (v[..., 0] + v[..., 1])
+    half = 0.5 * (v[..., 1] - v[..., 0])
+    v[..., 0], v[..., 1] = mean - 3.0 * half, mean + 3.0 * half
+    streams = {**log.streams, "encoders": type(enc)(t=enc.t, values=v, attrs=enc.attrs)}
+    skid = SensorLog(
+        streams=streams,
+        initial_pose=log.initial_pose,
+        nominal_track_width_m=log.nominal_track_width_m,
+    )
+    prior = identify_tuning(skid).tuning.priors["s_track"]
+    expected, true_gyro = _raw_track_ratio(log, 3.0)
+    assert abs((1.0 + prior.mean) - expected) <= expected * (abs(true_gyro) + 0.01)
+    assert prior.std >= 0.25 * 2.0 * 0.95
+
+
+def test_allan_of_white_noise() -> None:
+    rng = np.random.default_rng(3)
+    period, density = 0.01, 1e-3
+    samples = rng.normal(0.0, density / np.sqrt(period), size=20_000)
+    n, k, tau = allan_random_walks([samples], period, 1.0)
+    assert n == pytest.approx(density, rel=0.05)
+    # white noise alone: the excess over N²/τ is sampling noise, below what σ(τ) itself reads
+    assert k < density * np.sqrt(3.0) / tau
+
+
+def test_allan_of_a_rate_random_walk() -> None:
+    rng = np.random.default_rng(5)
+    period, density, walk = 0.01, 1e-3, 1e-4  # N [rad/√s], K [rad/s/√s]
+    white = rng.normal(0.0, density / np.sqrt(period), size=200_000)
+    drift = np.cumsum(rng.normal(0.0, walk * np.sqrt(period), size=white.size))
+    n, k, tau = allan_random_walks([white + drift], period, 1.0)
+    assert n == pytest.approx(density, rel=0.1)
+    assert tau >= 200.0
+    assert k == pytest.approx(walk, rel=0.5)  # a few degrees of freedom at the longest τ
+
+
+def test_robust_white_std_ignores_a_smooth_signal_and_spikes() -> None:
+    rng = np.random.default_rng(4)
+    t = np.arange(5000) * 0.02
+    x = np.sin(0.5 * t) + rng.normal(0.0, 0.01, t.size)
+    x[::500] += 5.0
+    assert robust_white_std(x) == pytest.approx(0.01, rel=0.1)
+
+
+def test_settings_refuse_bad_values() -> None:
+    with pytest.raises(ValueError, match="stationary_speed_m_per_s"):
+        IdentificationSettings(stationary_speed_m_per_s=-1.0)
+    with pytest.raises(ValueError, match="unknown identification settings"):
+        IdentificationSettings.from_mapping({"stationary_speed": 1.0})
+
+
+def test_parameter_names_are_known() -> None:
+    tuning = _identified("mems_2012_white_encoders").tuning
+    assert set(tuning.priors) <= set(SENSOR_PARAMETERS)
