@@ -431,6 +431,7 @@ def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
         "backend": components.filter_settings.backend.name,
         "faults": components.faults.name,
         "plausibility": components.plausibility.name,
+        "tuning": components.tuning_choice.label,
         "seed": int(cfg.mc.seed),
     }
 

@@ -52,6 +52,8 @@ Methods (T: a stream's median sample period [s]):
   three windows turn faster than ``turning_rate_rad_per_s``), so the prior mean of s_track (true track = (1 + s_track)·b_nominal)
   is 1/k − 1; its std is ``track_scale_std_min`` or ``track_scale_std_relative``·|s_track|,
   whichever is larger (the effective track of a skid steer varies with ground and turn radius).
+  A log with no sensor besides the wheels cannot observe any wheel scale: their prior std is 0
+  (not estimated), since a filter would otherwise move them with nothing but its prior.
   The gyro's own scale error (1–2 %) is absorbed in this ratio.
 * **Compass** (with a gyro): the disagreement d(t) = compass − (initial heading + ∫ corrected
   gyro), unwrapped. White compass noise: consecutive differences have variance 2σ_c² + N²Δt, so
@@ -484,9 +486,18 @@ def identify_tuning(
             "larger of the white noise and the gyro-consistency (effective) noise"
         )
         noise["encoders"] = _white_spec(period, [speed_std] * 2, [0.0, 0.0])
-        priors["s_left"] = ParameterPrior(0.0, s.wheel_scale_std)
-        priors["s_right"] = ParameterPrior(0.0, s.wheel_scale_std)
+        aided = any(log.has(name) for name in log.streams if name != "encoders")
+        if not aided:
+            # nothing but the wheels: their scales are unobservable, and a filter that
+            # "estimates" them from the wheels alone only moves them with its prior
+            wheel_std = track_std = 0.0
+            notes["s_left"] = "no sensor besides the wheels: wheel scales not estimated (std 0)"
+        else:
+            wheel_std = s.wheel_scale_std
+        priors["s_left"] = ParameterPrior(0.0, wheel_std)
+        priors["s_right"] = ParameterPrior(0.0, wheel_std)
         priors["s_track"] = ParameterPrior(s_track, track_std)
+        figures["s_track_std"] = track_std
 
     # ---------------------------------------------------------------- compass
     if log.has("compass"):

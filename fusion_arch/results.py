@@ -32,7 +32,8 @@ from fusion_arch.truth_sampling import pose_at
 
 #: Version 2 added the config keys ``faults`` and ``plausibility``, the ``implausible_<stream>``
 #: counts and ``batch_cpu_s_per_sim_s``; ``cpu_s_per_sim_s`` became NaN in jobs of K > 1 runs.
-RESULTS_SCHEMA = "fusion_arch.results/2"
+#: Version 3 added the config key ``tuning`` (what the filter assumed: conf/tuning).
+RESULTS_SCHEMA = "fusion_arch.results/3"
 CONFIG_KEYS = (
     "scheme",
     "scenario",
@@ -42,6 +43,7 @@ CONFIG_KEYS = (
     "backend",
     "faults",
     "plausibility",
+    "tuning",
     "seed",
     "run",
 )
@@ -55,6 +57,7 @@ CONFIG_KEY_DTYPES: dict[str, str] = {
     "backend": "string",
     "faults": "string",
     "plausibility": "string",
+    "tuning": "string",
     "seed": "int64",
     "run": "int64",
 }

@@ -197,6 +197,13 @@ class TuningChoice:
             raise ValueError("tuning.identification must be a mapping of settings")
 
     @property
+    def label(self) -> str:
+        """The results' ``tuning`` key: ``matched``, ``identified``, ``file:<name>``, with ``x<f>``
+        for a noise factor other than 1 (``matchedx0.333333``, ``matchedx3``)."""
+        base = f"file:{Path(str(self.path)).stem}" if self.kind == "file" else self.kind
+        return base if self.noise_factor == 1.0 else f"{base}x{self.noise_factor:g}"
+
+    @property
     def needs_log(self) -> bool:
         return self.kind == "identified"
 

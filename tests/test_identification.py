@@ -202,3 +202,18 @@ def test_settings_refuse_bad_values() -> None:
 def test_parameter_names_are_known() -> None:
     tuning = _identified("mems_2012_white_encoders").tuning
     assert set(tuning.priors) <= set(SENSOR_PARAMETERS)
+
+
+def test_wheel_scales_are_not_estimated_without_another_sensor() -> None:
+    """A log of wheel speeds alone cannot observe a wheel scale: its prior std is 0."""
+    log = _log("mems_2012_white_encoders")
+    wheels_only = SensorLog(
+        streams={"encoders": log.streams["encoders"]},
+        initial_pose=log.initial_pose,
+        nominal_track_width_m=log.nominal_track_width_m,
+    )
+    alone = identify_tuning(wheels_only).tuning
+    for name in ("s_left", "s_right", "s_track"):
+        assert alone.priors[name].std == 0.0, name
+    aided = _identified("mems_2012_white_encoders").tuning
+    assert aided.priors["s_left"].std > 0 and aided.priors["s_track"].std > 0

@@ -60,9 +60,14 @@ __all__ = [
 #: ``plausibility`` when a sweep varies them).
 GROUP_KEYS: tuple[str, ...] = ("scenario", "sensors", "gating", "scheme", "filter_rate_hz")
 #: Keys added to GROUP_KEYS (after ``gating``/``scheme``) only when a sweep varies them.
-OPTIONAL_GROUP_KEYS: tuple[str, ...] = ("faults", "plausibility", "backend")
+OPTIONAL_GROUP_KEYS: tuple[str, ...] = ("faults", "plausibility", "tuning", "backend")
 #: Values of the optional keys for results written before they existed.
-LEGACY_KEY_VALUES = {"faults": "none", "plausibility": "none", "backend": "unknown"}
+LEGACY_KEY_VALUES = {
+    "faults": "none",
+    "plausibility": "none",
+    "tuning": "matched",
+    "backend": "unknown",
+}
 #: Measured once per job (same value in every row of the job) — the registry's cost group.
 COST_METRICS: tuple[str, ...] = tuple(m.name for m in COST_METRIC_DEFINITIONS)
 #: The metrics of the summary tables, in table order (registry: accuracy, consistency, cost).
@@ -191,14 +196,14 @@ class Sweep:
 
     @property
     def group_keys(self) -> tuple[str, ...]:
-        """GROUP_KEYS, plus ``faults``/``plausibility`` after ``gating`` and ``backend`` after
-        ``scheme`` where the sweep has more than one value of them."""
+        """GROUP_KEYS, plus ``faults``/``plausibility``/``tuning`` after ``gating`` and ``backend``
+        after ``scheme`` where the sweep has more than one value of them."""
 
         def varies(key: str) -> bool:
             return key in self.runs and self.runs[key].nunique(dropna=False) > 1
 
         scenario, sensors, gating, scheme, rate = GROUP_KEYS
-        inputs = tuple(k for k in ("faults", "plausibility") if varies(k))
+        inputs = tuple(k for k in ("faults", "plausibility", "tuning") if varies(k))
         backend = ("backend",) if varies("backend") else ()
         return (scenario, sensors, gating, *inputs, scheme, *backend, rate)
 
@@ -311,7 +316,16 @@ def _job_config(frame: pd.DataFrame) -> dict[str, Any]:
 
 def _normalise(frame: pd.DataFrame, notes: list[str]) -> pd.DataFrame:
     frame = frame.copy()
-    for key in ("scheme", "scenario", "sensors", "gating", "backend", "faults", "plausibility"):
+    for key in (
+        "scheme",
+        "scenario",
+        "sensors",
+        "gating",
+        "backend",
+        "faults",
+        "plausibility",
+        "tuning",
+    ):
         if key not in frame:
             frame[key] = LEGACY_KEY_VALUES.get(key, "unknown")
         frame[key] = frame[key].fillna(LEGACY_KEY_VALUES.get(key, "unknown")).astype(str)
