@@ -43,7 +43,10 @@ Methods (T: a stream's median sample period [s]):
   (v_R − v_L)/b against the mean bias-corrected gyro rate, fitted as ω_g ≈ k·ω_e + c·v/b (k the
   track ratio below, c the differential wheel-scale error, which the filter estimates as s_left
   and s_right and which is therefore not noise); the residual's variance minus the gyro's own share N²/W, expressed as the white
-  per-sample wheel noise that integrates to it over the window: σ² = (b²/2)·W/T·(var − N²/W).
+  per-sample wheel noise that integrates to it over the window: σ² = (b²/2)·W/T·(var − N²/W),
+  the largest over windows W doubling from ``consistency_window_s`` to
+  ``consistency_max_window_s`` (errors correlated over seconds need more white noise than the
+  shortest window shows; a filter assuming white noise must cover every scale it averages over).
   (b) holds slip and the odometry model's errors, which is what a filter must allow for on a real
   robot.
 * **Effective track width** (skid steer; Mandow et al., "Experimental kinematics for wheeled
@@ -115,6 +118,7 @@ class IdentificationSettings:
     allan_tau_max_s: float = 1.0
     turning_rate_rad_per_s: float = 0.1
     consistency_window_s: float = 0.5
+    consistency_max_window_s: float = 8.0
     wheel_scale_std: float = 0.03
     track_scale_std_min: float = 0.05
     track_scale_std_relative: float = 0.25
@@ -573,7 +577,7 @@ def _track_and_consistency(
     b_nominal: float,
     encoder_period: float,
 ) -> tuple[float, float, int]:
-    """(k = gyro/encoder yaw-rate ratio, effective wheel noise [m/s], windows used)."""
+    """(k = gyro/encoder yaw-rate ratio, effective wheel noise [m/s], turning windows used)."""
     enc, gyro = log.streams["encoders"], log.streams["gyro"]
     t0 = max(enc.t[0], gyro.t[0])
     t1 = min(enc.t[-1], gyro.t[-1])
@@ -602,12 +606,29 @@ def _track_and_consistency(
         design = np.stack([w_enc[moving], w_fwd[moving]], axis=1)
         (k, c), *_ = np.linalg.lstsq(design, w_gyro[moving], rcond=None)
         k, c = float(k), float(c)
-    residual = w_gyro[moving] - k * w_enc[moving] - c * w_fwd[moving]
-    variance = float(np.mean(residual**2))
+    # the white per-sample noise that covers the disagreement at every time scale from the base
+    # window up to consistency_max_window_s (errors correlated over seconds — a skid steer's
+    # turns, slip — need more white noise than the shortest window shows)
+    effective = 0.0
     window = s.consistency_window_s
-    gyro_share = (gyro_n**2 / window) if np.isfinite(gyro_n) else 0.0
-    excess = max(variance - gyro_share, 0.0)
-    effective = float(np.sqrt((b_nominal / k) ** 2 / 2.0 * window / encoder_period * excess))
+    while window <= s.consistency_max_window_s * (1 + 1e-9):
+        edges_w = np.arange(t0, t1, window)
+        if edges_w.size >= 6:
+            we = _window_means(enc.t, (v[:, 1] - v[:, 0]) / b_nominal, edges_w)
+            wg = _window_means(gyro.t, gyro.values[0, :, 0] - gyro_bias, edges_w)
+            wf = _window_means(enc.t, 0.5 * (v[:, 1] + v[:, 0]) / b_nominal, edges_w)
+            use = np.isfinite(we) & np.isfinite(wg) & np.isfinite(wf)
+            use &= np.maximum(np.abs(we), np.abs(wf)) * b_nominal >= s.stationary_speed_m_per_s
+            if np.count_nonzero(use) >= 5:
+                residual = wg[use] - k * we[use] - c * wf[use]
+                variance = float(np.mean(residual**2))
+                gyro_share = (gyro_n**2 / window) if np.isfinite(gyro_n) else 0.0
+                excess = max(variance - gyro_share, 0.0)
+                effective = max(
+                    effective,
+                    float(np.sqrt((b_nominal / k) ** 2 / 2.0 * window / encoder_period * excess)),
+                )
+        window *= 2.0
     return k, effective, int(np.count_nonzero(turning))
 
 

@@ -16,7 +16,8 @@ identification:
   stationary_margin_s: 0.25        # cut from both ends of a stationary segment [s]
   allan_tau_max_s: 1.0             # angle / velocity random walk read for tau <= this [s]
   turning_rate_rad_per_s: 0.1      # windows used for the track-width ratio turn faster [rad/s]
-  consistency_window_s: 0.5        # encoder-vs-gyro comparison window [s]
+  consistency_window_s: 0.5        # encoder-vs-gyro comparison window [s] ...
+  consistency_max_window_s: 8.0    # ... doubled up to this: the noise covers every scale [s]
   wheel_scale_std: 0.03            # prior std of each wheel's scale (tyres, load), dimensionless
   track_scale_std_min: 0.05        # smallest prior std of the effective track scale
   track_scale_std_relative: 0.25   # ... or this fraction of its identified offset (skid steer)
