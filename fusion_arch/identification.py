@@ -38,7 +38,10 @@ Methods (T: a stream's median sample period [s]):
   by the exact zeros of a wheel at rest.
 * **Encoder speed noise** [m/s per sample] is the larger of two figures. (a) The white part, from
   the second differences of each wheel speed while moving (taken at the log's own rate, so tick
-  quantisation of a raw counter shows as the noise it is at that rate). (b) The effective part
+  quantisation of a raw counter shows as the noise it is at that rate; tick errors telescope, so
+  for a pure tick counter this reads √(20/12)/√6 · ℓ/T ≈ 0.53 ℓ/T against the true per-sample
+  std ℓ/(T√6) ≈ 0.41 ℓ/T — 29 % conservative — and the identified tuning has no tick model,
+  count_length 0). (b) The effective part
   seen by the gyro: over windows of ``consistency_window_s``, the mean encoder yaw rate
   (v_R − v_L)/b against the mean bias-corrected gyro rate, fitted as ω_g ≈ k·ω_e + c·v/b (k the
   track ratio below, c the differential wheel-scale error, which the filter estimates as s_left
