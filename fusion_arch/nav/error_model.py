@@ -132,7 +132,7 @@ Feedback. The estimated error corrects the estimate, true ≈ estimate + δ̂
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -147,12 +147,14 @@ from fusion_arch.nav.arc import (
     unit,
 )
 from fusion_arch.nav.navigation import (
+    HEADING_ENCODERS,
+    HEADING_GYRO,
+    INS_ACCELEROMETER,
+    INS_ENCODERS,
+    SPEED_INS,
     THETA,
     VX,
-    HeadingSource,
-    InsSource,
     NavTrajectory,
-    SpeedSource,
     StepIncrements,
     check_state,
     step_increments,
@@ -182,6 +184,7 @@ NOISE_NAMES: tuple[str, ...] = (
 #: Index of the corrected step quantities q = (v_enc, ω_enc, Δθ_g, A_x, A_y).
 Q_SPEED, Q_RATE, Q_GYRO, Q_ACC_X, Q_ACC_Y = range(5)
 _PARAM = slice(N_NAV, N_ERROR_STATES)
+_DIAGONAL = np.arange(N_NAV)
 
 
 @dataclass(frozen=True)
@@ -248,8 +251,10 @@ class IncrementChain:
     increments: StepIncrements
 
     def _expand(self, value: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        value = np.broadcast_to(value, dq.shape[:2])
-        return value.reshape(value.shape + (1,) * (dq.ndim - 3))
+        # (K or 1, J) → (K or 1, J, 1, …): broadcasts against dq[..., i] like the full array
+        value = np.asarray(value)
+        extra = dq.ndim - 3
+        return value if extra == 0 else value.reshape(value.shape + (1,) * extra)
 
     def wrt_parameters(self, dq: np.ndarray) -> np.ndarray:
         """∂z/∂p = ∂z/∂q · ∂q/∂p."""
@@ -295,8 +300,8 @@ class IncrementChain:
         """(K, J, 5) ∂Δθ/∂q: e_Δθg (gyro), Δt·e_ω (encoder fallback), 0 (held)."""
         source = self.increments.heading_source
         out = np.zeros((*source.shape, 5))
-        out[..., Q_GYRO] = source == HeadingSource.GYRO
-        out[..., Q_RATE] = np.where(source == HeadingSource.ENCODERS, self.inputs.dt[None, :], 0.0)
+        out[..., Q_GYRO] = source == HEADING_GYRO
+        out[..., Q_RATE] = np.where(source == HEADING_ENCODERS, self.inputs.dt[None, :], 0.0)
         return out
 
     @property
@@ -393,13 +398,14 @@ def step_jacobians(
     dt = inputs.dt[None, :]
     turn = inc.heading_increment
     k, j = turn.shape
-    gyro_turn = (inc.heading_source == HeadingSource.GYRO).astype(np.float64)  # ∂Δθ/∂Δθ_g
-    rate_turn = np.where(inc.heading_source == HeadingSource.ENCODERS, dt, 0.0)  # ∂Δθ/∂ω_enc
-    fs = np.broadcast_to(np.eye(N_NAV), (k, j, N_NAV, N_NAV)).copy()
+    gyro_turn = (inc.heading_source == HEADING_GYRO).astype(np.float64)  # ∂Δθ/∂Δθ_g
+    rate_turn = np.where(inc.heading_source == HEADING_ENCODERS, dt, 0.0)  # ∂Δθ/∂ω_enc
+    fs = np.zeros((k, j, N_NAV, N_NAV))
+    fs[..., _DIAGONAL, _DIAGONAL] = 1.0
     fq = np.zeros((k, j, N_NAV, 5))
 
     # position rows; the speed is v_enc, or v_insᵀ(cos θ, sin θ) without encoders
-    from_ins = (inc.speed_source == SpeedSource.INS)[..., None]
+    from_ins = (inc.speed_source == SPEED_INS)[..., None]
     ins_dir = np.where(from_ins, unit(theta), 0.0)
     speed_theta = np.sum(before[..., VX:] * perpendicular(ins_dir), axis=-1)
     d_dist, d_heading, d_turn = arc_displacement_jacobian(trajectory.speed * dt, theta, turn)
@@ -420,8 +426,8 @@ def step_jacobians(
     increment = c * rotated
     after_dir = unit(theta + turn)
     slaved_turn = inc.encoder_speed[..., None] * perpendicular(after_dir)
-    accel_mode = (inc.ins_source == InsSource.ACCELEROMETER)[..., None]
-    slaved_mode = (inc.ins_source == InsSource.ENCODERS)[..., None]
+    accel_mode = (inc.ins_source == INS_ACCELEROMETER)[..., None]
+    slaved_mode = (inc.ins_source == INS_ENCODERS)[..., None]
     accel_turn = 0.5 * sinc_derivative(half)[..., None] * rotated + 0.5 * perpendicular(increment)
     d_turn_v = np.where(accel_mode, accel_turn, np.where(slaved_mode, slaved_turn, 0.0))
     fs[..., VX:, VX:] *= np.where(slaved_mode, 0.0, 1.0)[..., None]
@@ -465,7 +471,8 @@ def accumulate(
     walk = variances[:, _PARAM]
     walking = np.any(walk > 0, axis=0)
     k, steps = a_steps.shape[:2]
-    s_a = np.broadcast_to(np.eye(N_NAV), (k, N_NAV, N_NAV)).copy()
+    s_a = np.zeros((k, N_NAV, N_NAV))
+    s_a[:, _DIAGONAL, _DIAGONAL] = 1.0
     s_b = np.zeros((k, N_NAV, P.N_PARAMETERS))
     q_nn = np.zeros((k, N_NAV, N_NAV))
     q_np = np.zeros((k, N_NAV, P.N_PARAMETERS))
@@ -514,6 +521,7 @@ def encoder_readings_from_ins(
     parameters: np.ndarray,
     step: NavInputs,
     nominal_track_width_m: float | None = None,
+    increments: StepIncrements | None = None,
 ) -> NavInputs:
     """The one-step ``step`` with its raw wheel speeds replaced by those the navigation predicts.
 
@@ -528,15 +536,15 @@ def encoder_readings_from_ins(
             f"encoder_readings_from_ins takes a one-step NavInputs, got {step.steps} steps"
         )
     s = check_state(state, step.runs)
-    inc = step_increments(step, parameters, nominal_track_width_m)
     p = P.check_parameters(parameters, step.runs)
+    inc = step_increments(step, p, nominal_track_width_m) if increments is None else increments
     theta, turn = s[:, THETA], inc.heading_increment[:, 0]
     half = 0.5 * sinc(0.25 * turn)[:, None] * rotate(theta - 0.25 * turn, inc.accel_increment[:, 0])
     speed = np.sum((s[:, VX:] - half) * unit(theta - 0.5 * turn), axis=-1)
     half_difference = 0.5 * turn / float(step.dt[0]) * inc.track_width
     left = (speed - half_difference) / (1.0 + p[:, P.S_LEFT])
     right = (speed + half_difference) / (1.0 + p[:, P.S_RIGHT])
-    return replace(step, encoder_left=left[:, None], encoder_right=right[:, None])
+    return step.unchecked_copy(encoder_left=left[:, None], encoder_right=right[:, None])
 
 
 def velocity_difference(
@@ -570,13 +578,20 @@ def velocity_difference(
         )
     s = check_state(state, block.runs)
     last = block.step(block.steps - 1)
-    z = _velocity_residual(s, parameters, last, nominal_track_width_m)
+    chain = increment_chain(last, parameters, None, nominal_track_width_m)
+    z = _velocity_residual(s, parameters, last, nominal_track_width_m, chain)
     if linearisation == "measurement":
-        h = _velocity_jacobian(s, parameters, last, nominal_track_width_m)
+        h = _velocity_jacobian(s, parameters, last, nominal_track_width_m, chain)
     else:
         lin_state, lin_parameters = (s, parameters) if at is None else at
+        # the measured step's increments serve again when H is taken at the same parameters
+        same = lin_parameters is parameters
         predicted = encoder_readings_from_ins(
-            lin_state, lin_parameters, last, nominal_track_width_m
+            lin_state,
+            lin_parameters,
+            last,
+            nominal_track_width_m,
+            increments=chain.increments if same else None,
         )
         h = _velocity_jacobian(lin_state, lin_parameters, predicted, nominal_track_width_m)
     valid = (block.encoder_available[:, -1] & block.accel_available[:, -1])[:, None]
@@ -591,8 +606,15 @@ def velocity_difference(
     )
 
 
-def _velocity_terms(state: np.ndarray, parameters: np.ndarray, step: NavInputs, b_nom):
-    chain = increment_chain(step, parameters, None, b_nom)
+def _velocity_terms(
+    state: np.ndarray,
+    parameters: np.ndarray,
+    step: NavInputs,
+    b_nom,
+    chain: IncrementChain | None = None,
+):
+    if chain is None:
+        chain = increment_chain(step, parameters, None, b_nom)
     inc = chain.increments
     theta = state[:, THETA]
     turn = inc.heading_increment[:, 0]
@@ -601,15 +623,17 @@ def _velocity_terms(state: np.ndarray, parameters: np.ndarray, step: NavInputs, 
     return chain, theta, turn, rotated, half, unit(theta - 0.5 * turn)
 
 
-def _velocity_residual(state, parameters, step: NavInputs, b_nom) -> np.ndarray:
+def _velocity_residual(state, parameters, step: NavInputs, b_nom, chain=None) -> np.ndarray:
     """z_v = v_ins(τ_J) − ½ s₄ R(θ_J − Δθ_J/4) A_J − v_J u_m of a one-step block (K, 2)."""
-    chain, _, _, _, half, u_mid = _velocity_terms(state, parameters, step, b_nom)
+    chain, _, _, _, half, u_mid = _velocity_terms(state, parameters, step, b_nom, chain)
     return state[:, VX:] - half - chain.increments.encoder_speed[:, 0, None] * u_mid
 
 
-def _velocity_jacobian(state, parameters, step: NavInputs, b_nom) -> np.ndarray:
+def _velocity_jacobian(state, parameters, step: NavInputs, b_nom, chain=None) -> np.ndarray:
     """H = −∂z_v/∂(s, p) (K, 2, 15) at ``state``, ``parameters`` and the step's readings."""
-    chain, theta, turn, rotated, half, u_mid = _velocity_terms(state, parameters, step, b_nom)
+    chain, theta, turn, rotated, half, u_mid = _velocity_terms(
+        state, parameters, step, b_nom, chain
+    )
     speed = chain.increments.encoder_speed[:, 0]
     s4 = sinc(0.25 * turn)
     quarter_dir = unit(theta - 0.25 * turn)
@@ -655,8 +679,7 @@ def predicted_rate_readings(
     left = (speed - half_difference) / (1.0 + p[:, P.S_LEFT, None])
     right = (speed + half_difference) / (1.0 + p[:, P.S_RIGHT, None])
     gyro = (np.asarray(rate)[:, None] - p[:, P.B_GYRO, None]) / (1.0 + p[:, P.S_GYRO, None])
-    return replace(
-        block,
+    return block.unchecked_copy(  # the same (K, J) shapes
         encoder_left=np.where(block.encoder_available, left, 0.0),
         encoder_right=np.where(block.encoder_available, right, 0.0),
         gyro_integral=np.where(block.gyro_available, gyro * block.dt[None, :], 0.0),

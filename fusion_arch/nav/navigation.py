@@ -72,6 +72,13 @@ class InsSource(IntEnum):
     NONE = 2  #: accelerometer and encoders unavailable: held (degraded)
 
 
+#: the source codes as plain ints for the per-step hot paths (IntEnum member lookup costs a
+#: Python-level ``__getattr__`` on Python 3.11, about a microsecond, dozens of times per update)
+HEADING_GYRO, HEADING_ENCODERS, HEADING_NONE = (int(s) for s in HeadingSource)
+SPEED_ENCODERS, SPEED_INS = (int(s) for s in SpeedSource)
+INS_ACCELEROMETER, INS_ENCODERS, INS_NONE = (int(s) for s in InsSource)
+
+
 @dataclass(frozen=True)
 class StepIncrements:
     """State-independent per-step quantities (K, J) for one parameter vector per run.
@@ -152,37 +159,40 @@ def step_increments(
     """Corrected per-step quantities of ``inputs`` with ``parameters`` (K, 10)."""
     p = P.check_parameters(parameters, inputs.runs)
     b_nom = inputs.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
-    col = lambda i: p[:, i, None]  # noqa: E731
-    v_left = (1.0 + col(P.S_LEFT)) * inputs.encoder_left
-    v_right = (1.0 + col(P.S_RIGHT)) * inputs.encoder_right
+    columns = p.T[:, :, None]  # (10, K, 1): one column per parameter
+    dt = inputs.dt
+    v_left = (1.0 + columns[P.S_LEFT]) * inputs.encoder_left
+    v_right = (1.0 + columns[P.S_RIGHT]) * inputs.encoder_right
     track = (1.0 + p[:, P.S_TRACK]) * float(b_nom)
     encoder_speed = 0.5 * (v_left + v_right)
     encoder_rate = (v_right - v_left) / track[:, None]
-    gyro = (1.0 + col(P.S_GYRO)) * inputs.gyro_integral + col(P.B_GYRO) * inputs.dt
-    accel = np.stack(
-        [
-            (1.0 + col(P.S_ACC_X)) * inputs.accel_x_integral + col(P.B_ACC_X) * inputs.dt,
-            (1.0 + col(P.S_ACC_Y)) * inputs.accel_y_integral + col(P.B_ACC_Y) * inputs.dt,
-        ],
-        axis=-1,
-    )
+    gyro = (1.0 + columns[P.S_GYRO]) * inputs.gyro_integral + columns[P.B_GYRO] * dt
     enc, gyr, acc = inputs.encoder_available, inputs.gyro_available, inputs.accel_available
+    accel = np.empty((*acc.shape, 2))
+    accel[..., 0] = (1.0 + columns[P.S_ACC_X]) * inputs.accel_x_integral + columns[P.B_ACC_X] * dt
+    accel[..., 1] = (1.0 + columns[P.S_ACC_Y]) * inputs.accel_y_integral + columns[P.B_ACC_Y] * dt
+    if not acc.all():
+        accel[~acc] = 0.0
+    all_encoders = enc.all()
     heading_source = np.where(
-        gyr, HeadingSource.GYRO, np.where(enc, HeadingSource.ENCODERS, HeadingSource.NONE)
-    )
-    heading = np.where(gyr, gyro, np.where(enc, encoder_rate * inputs.dt, 0.0))
+        gyr, HEADING_GYRO, np.where(enc, HEADING_ENCODERS, HEADING_NONE)
+    ).astype(np.int8)
+    if gyr.all():
+        heading = gyro
+    else:
+        heading = np.where(gyr, gyro, np.where(enc, encoder_rate * dt, 0.0))
     return StepIncrements(
-        encoder_speed=np.where(enc, encoder_speed, 0.0),
-        encoder_rate=np.where(enc, encoder_rate, 0.0),
-        gyro_increment=np.where(gyr, gyro, 0.0),
-        accel_increment=np.where(acc[..., None], accel, 0.0),
+        encoder_speed=encoder_speed if all_encoders else np.where(enc, encoder_speed, 0.0),
+        encoder_rate=encoder_rate if all_encoders else np.where(enc, encoder_rate, 0.0),
+        gyro_increment=gyro if gyr.all() else np.where(gyr, gyro, 0.0),
+        accel_increment=accel,
         heading_increment=heading,
         track_width=track,
-        heading_source=heading_source.astype(np.int8),
-        speed_source=np.where(enc, SpeedSource.ENCODERS, SpeedSource.INS).astype(np.int8),
-        ins_source=np.where(
-            acc, InsSource.ACCELEROMETER, np.where(enc, InsSource.ENCODERS, InsSource.NONE)
-        ).astype(np.int8),
+        heading_source=heading_source,
+        speed_source=np.where(enc, SPEED_ENCODERS, SPEED_INS).astype(np.int8),
+        ins_source=np.where(acc, INS_ACCELEROMETER, np.where(enc, INS_ENCODERS, INS_NONE)).astype(
+            np.int8
+        ),
     )
 
 
@@ -192,7 +202,7 @@ def _advance(
     """One step of the navigation equations from state (K, 5); returns (new state, speed)."""
     theta = state[:, THETA]
     turn = inc.heading_increment[:, j]
-    from_ins = inc.speed_source[:, j] == SpeedSource.INS
+    from_ins = inc.speed_source[:, j] == SPEED_INS
     speed = np.where(
         from_ins,
         state[:, VX] * np.cos(theta) + state[:, VY] * np.sin(theta),
@@ -208,9 +218,9 @@ def _advance(
     )
     slaved = inc.encoder_speed[:, j, None] * unit(new_theta)
     new[:, VX:] = np.where(
-        (ins == InsSource.ACCELEROMETER)[:, None],
+        (ins == INS_ACCELEROMETER)[:, None],
         integrated,
-        np.where((ins == InsSource.ENCODERS)[:, None], slaved, state[:, VX:]),
+        np.where((ins == INS_ENCODERS)[:, None], slaved, state[:, VX:]),
     )
     return new, speed
 
@@ -251,12 +261,12 @@ def propagate(
     # INS velocity: cumulative sum of the accelerometer increments, restarted at slaved steps.
     ins = inc.ins_source
     increment = np.where(
-        (ins == InsSource.ACCELEROMETER)[..., None],
+        (ins == INS_ACCELEROMETER)[..., None],
         sinc(0.5 * turn)[..., None] * rotate(mid, inc.accel_increment),
         0.0,
     )
     total = np.cumsum(increment, axis=1)
-    reset = ins == InsSource.ENCODERS
+    reset = ins == INS_ENCODERS
     slaved = inc.encoder_speed[..., None] * unit(theta_after)
     steps = np.arange(inputs.steps)
     last_reset = np.maximum.accumulate(np.where(reset, steps[None, :], -1), axis=1)
@@ -271,7 +281,7 @@ def propagate(
     velocity_before = np.concatenate([s0[:, None, VX:], velocity[:, :-1]], axis=1)
 
     speed = np.where(
-        inc.speed_source == SpeedSource.INS,
+        inc.speed_source == SPEED_INS,
         np.sum(velocity_before * unit(theta_before), axis=-1),
         inc.encoder_speed,
     )

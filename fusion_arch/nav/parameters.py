@@ -76,8 +76,9 @@ def check_parameters(parameters: np.ndarray, runs: int | None = None) -> np.ndar
         )
     if runs is not None and p.shape[0] != runs:
         raise ValueError(f"sensor parameters have {p.shape[0]} runs, expected K={runs}")
-    if not np.all(np.isfinite(p)):
+    # ndarray methods, not np.all / np.any: this runs several times per filter update
+    if not np.isfinite(p).all():
         raise ValueError("sensor parameters must be finite")
-    if np.any(p[:, SCALE_INDICES] <= -1.0):
+    if (p[:, SCALE_INDICES] <= -1.0).any():
         raise ValueError("scale-factor parameters must be > -1 (the factor 1 + s must be positive)")
     return p

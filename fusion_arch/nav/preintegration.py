@@ -35,6 +35,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -174,8 +175,7 @@ class NavInputs:
             )
         s = slice(start, stop)
         inside = (self.compass_step >= start) & (self.compass_step < stop)
-        return replace(
-            self,
+        return self.unchecked_copy(
             time=self.time[s],
             dt=self.dt[s],
             encoder_left=self.encoder_left[:, s],
@@ -191,6 +191,16 @@ class NavInputs:
             compass_step=self.compass_step[inside] - start,
             instants={n: s.inside(start, stop) for n, s in self.instants.items()},
         )
+
+    def unchecked_copy(self, **changes: Any) -> NavInputs:
+        """A copy with ``changes``, without ``__post_init__``'s checks: only for changes that keep
+        the shapes consistent by construction (slices along J of every field, as in
+        :meth:`block`, or arrays of the same shapes). The checks cost more than the slicing, and
+        this runs several times per filter update."""
+        new = object.__new__(NavInputs)
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(changes)
+        return new
 
     def step(self, j: int) -> NavInputs:
         """The single step j as a one-step :class:`NavInputs`."""
