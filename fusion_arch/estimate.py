@@ -18,6 +18,10 @@ Shapes (K runs, T navigation-grid samples, U filter updates, C compass samples):
 * ``flags``: reason → (K,) bool, what the scheme itself saw go wrong in a run (e.g.
   "covariance not finite", "parameter feedback refused"); read by the divergence rule
   (``fusion_arch.metrics.divergence``).
+* decimation: with ``filter.record_every`` = N > 1 a filtering scheme keeps only every N-th
+  sample of ``t`` / ``pose`` / ``degraded`` and of the per-update arrays (``update_t`` …
+  ``nis_dof``), and always the last one (:class:`fusion_arch.schemes.base.Decimation`), so a long
+  log's Estimate grows N times slower; ``counts`` still count every update and step.
 * ``description``: what the scheme declares about itself
   (:class:`~fusion_arch.schemes.base.SchemeDescription`: kind, state layout, streams, rows).
 """

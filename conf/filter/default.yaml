@@ -11,3 +11,7 @@
 rate_hz: 10.0
 backend: numpy
 sequential_update: true
+# record_every: keep every N-th sample of the output track and of the per-update records (and
+#   always the last one), so a long log's Estimate stays small; 1 keeps everything (default).
+#   Metrics are then computed on the kept samples.
+record_every: 1

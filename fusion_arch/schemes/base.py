@@ -80,23 +80,35 @@ class SchemeError(SchemeInputError):
 
 @dataclass(frozen=True)
 class FilterSettings:
-    """The filter's iteration rate [Hz], its kernel backend and the update form."""
+    """The filter's iteration rate [Hz], its kernel backend, the update form, and the output
+    decimation ``record_every``: the Estimate keeps every N-th sample of the output track and of
+    the per-update records, and always the last one (1: everything; see :class:`Decimation`)."""
 
     rate_hz: float
     backend: KalmanBackend
     sequential_update: bool = True
+    record_every: int = 1
 
     @classmethod
     def from_config(
-        cls, rate_hz: float, backend: str = "numpy", sequential_update: bool = True
+        cls,
+        rate_hz: float,
+        backend: str = "numpy",
+        sequential_update: bool = True,
+        record_every: int = 1,
     ) -> FilterSettings:
         rate = float(rate_hz)
         if not (np.isfinite(rate) and rate > 0):
             raise SchemeError(f"filter.rate_hz must be a positive number of hertz, got {rate_hz!r}")
+        if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+            raise SchemeError(
+                f"filter.record_every must be a whole number >= 1, got {record_every!r}"
+            )
         return cls(
             rate_hz=rate,
             backend=make_backend(str(backend)),
             sequential_update=bool(sequential_update),
+            record_every=int(record_every),
         )
 
 
@@ -204,32 +216,118 @@ class Scheme(abc.ABC):
         """The scheme proper."""
 
 
+@dataclass(frozen=True)
+class Decimation:
+    """Which samples of a grid of ``size`` are kept: every ``every``-th from the first, and the
+    last. ``position`` (size,) maps a grid index to its row in the kept arrays (−1: dropped)."""
+
+    size: int
+    every: int
+
+    @functools.cached_property
+    def kept(self) -> np.ndarray:
+        """(S,) the kept grid indices, increasing."""
+        kept = np.arange(0, self.size, self.every)
+        if self.size and kept[-1] != self.size - 1:
+            kept = np.append(kept, self.size - 1)
+        return kept
+
+    @functools.cached_property
+    def position(self) -> np.ndarray:
+        position = np.full(self.size, -1, dtype=np.intp)
+        position[self.kept] = np.arange(self.kept.size)
+        return position
+
+    def select(self, index: slice | int) -> tuple[np.ndarray, np.ndarray]:
+        """(rows in the kept arrays, positions within ``index``) of the kept samples a grid
+        slice or index covers."""
+        indices = np.arange(self.size)[index]
+        indices = np.atleast_1d(indices)
+        rows = self.position[indices]
+        inside = np.flatnonzero(rows >= 0)
+        return rows[inside], inside
+
+
+class DecimatedTrack:
+    """A (K, T, …) array written as if full (``track[:, index] = value`` with a grid slice or
+    index), holding only the samples a :class:`Decimation` keeps (memory linear in the kept
+    samples, not in T)."""
+
+    def __init__(self, decimation: Decimation, values: np.ndarray) -> None:
+        self.decimation = decimation
+        self.values = values
+
+    def __setitem__(self, key: tuple[slice, slice | int], value: np.ndarray) -> None:
+        runs, index = key
+        if runs != slice(None):
+            raise IndexError("DecimatedTrack takes [:, grid index or slice]")
+        rows, inside = self.decimation.select(index)
+        if rows.size == 0:
+            return
+        value = np.asarray(value)
+        if isinstance(index, slice):
+            grid = np.arange(self.decimation.size)[index].size
+            value = np.broadcast_to(value, (self.values.shape[0], grid, *self.values.shape[2:]))
+            self.values[:, rows] = value[:, inside]
+        else:
+            self.values[:, rows[0]] = value
+
+
 @dataclass
 class Output:
     """The output pose track a filtering scheme fills as it runs: times (T,), pose (K, T, 3),
-    degraded (K, T); T is the navigation grid or the update grid (:meth:`FilteringScheme.output_times`)."""
+    degraded (K, T); T is the navigation grid or the update grid (:meth:`FilteringScheme.output_times`).
+    With a decimation (``record_every`` > 1) ``pose`` and ``degraded`` are
+    :class:`DecimatedTrack` s written with full-grid indices, and ``t`` holds the kept times."""
 
     t: np.ndarray
-    pose: np.ndarray
-    degraded: np.ndarray
+    pose: np.ndarray | DecimatedTrack
+    degraded: np.ndarray | DecimatedTrack
 
     @classmethod
-    def allocate(cls, t: np.ndarray, runs: int) -> Output:
+    def allocate(cls, t: np.ndarray, runs: int, every: int = 1) -> Output:
+        if every == 1:
+            return cls(
+                t=t,
+                pose=np.empty((runs, t.size, 3)),
+                degraded=np.zeros((runs, t.size), dtype=bool),
+            )
+        decimation = Decimation(t.size, every)
+        size = decimation.kept.size
         return cls(
-            t=t, pose=np.empty((runs, t.size, 3)), degraded=np.zeros((runs, t.size), dtype=bool)
+            t=t[decimation.kept],
+            pose=DecimatedTrack(decimation, np.empty((runs, size, 3))),
+            degraded=DecimatedTrack(decimation, np.zeros((runs, size), dtype=bool)),
+        )
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(pose, degraded) as arrays of the kept samples."""
+        pose, degraded = self.pose, self.degraded
+        return (
+            pose.values if isinstance(pose, DecimatedTrack) else pose,
+            degraded.values if isinstance(degraded, DecimatedTrack) else degraded,
         )
 
 
 class Record:
-    """Per-update outputs of a filtering scheme, filled as it runs, then turned into an Estimate."""
+    """Per-update outputs of a filtering scheme, filled as it runs, then turned into an Estimate.
 
-    def __init__(self, runs: int, updates: int) -> None:
+    With ``every`` > 1 only the updates a :class:`Decimation` keeps are stored (``record`` of
+    another update returns at once, before any arithmetic)."""
+
+    def __init__(self, runs: int, updates: int, every: int = 1) -> None:
         n = len(PARAMETER_NAMES)
-        self.pose_covariance = np.empty((runs, updates, 3, 3))
-        self.parameters = np.empty((runs, updates, n))
-        self.parameter_std = np.empty((runs, updates, n))
-        self.nis = np.full((runs, updates), np.nan)
-        self.nis_dof = np.zeros((runs, updates))
+        self.decimation = Decimation(updates, every)
+        kept = updates if every == 1 else self.decimation.kept.size
+        self.pose_covariance = np.empty((runs, kept, 3, 3))
+        self.parameters = np.empty((runs, kept, n))
+        self.parameter_std = np.empty((runs, kept, n))
+        self.nis = np.full((runs, kept), np.nan)
+        self.nis_dof = np.zeros((runs, kept))
+
+    def keeps(self, m: int) -> bool:
+        """Update m is stored."""
+        return self.decimation.every == 1 or self.decimation.position[m] >= 0
 
     def record(
         self,
@@ -242,6 +340,8 @@ class Record:
     ) -> None:
         """Store update m: pose covariance (K, 3, 3), parameters and their variances (K, 10),
         the update's NIS (K,) and the number of scalar measurements it used (K,)."""
+        if self.decimation.every != 1:
+            m = int(self.decimation.position[m])
         self.pose_covariance[:, m] = pose_covariance
         self.parameters[:, m] = parameters
         self.parameter_std[:, m] = np.sqrt(np.clip(parameter_variance, 0, None))
@@ -365,8 +465,10 @@ class FilteringScheme(Scheme):
         belief = self.start(log, inputs)
         decisions = CompassDecisions.start(self.gating, log)
         blocks = filter_blocks(inputs, self.filter_settings.rate_hz)
-        output = Output.allocate(self.output_times(inputs, blocks), inputs.runs)
-        record = Record(inputs.runs, len(blocks))
+        every = self.filter_settings.record_every
+        output_times = self.output_times(inputs, blocks)
+        output = Output.allocate(output_times, inputs.runs, every)
+        record = Record(inputs.runs, len(blocks), every)
         clock = _Clock()
         healthy = np.ones(inputs.runs, dtype=bool)
         for m, steps in enumerate(blocks):
@@ -390,21 +492,23 @@ class FilteringScheme(Scheme):
                 belief.mean, belief.covariance = result.mean, result.covariance
                 healthy &= _finite_belief(belief)
                 self.correct(belief, interval, context, output)
-                parameters, variances = self.output_parameters(belief)
-                record.record(
-                    m,
-                    self.output_pose_covariance(belief),
-                    parameters,
-                    variances,
-                    result.nis,
-                    rows.valid.sum(axis=1),
-                )
-        update_t = np.array([inputs.time[s.stop - 1] for s in blocks])
+                if record.keeps(m):
+                    parameters, variances = self.output_parameters(belief)
+                    record.record(
+                        m,
+                        self.output_pose_covariance(belief),
+                        parameters,
+                        variances,
+                        result.nis,
+                        rows.valid.sum(axis=1),
+                    )
+        update_t = inputs.time[np.array([s.stop - 1 for s in blocks], dtype=np.intp)]
+        pose, degraded = output.arrays()
         estimate = Estimate(
             scheme=self.name,
             t=output.t,
-            pose=output.pose,
-            update_t=update_t,
+            pose=pose,
+            update_t=update_t if every == 1 else update_t[record.decimation.kept],
             pose_covariance=record.pose_covariance,
             parameters=record.parameters,
             parameter_std=record.parameter_std,
@@ -413,10 +517,10 @@ class FilteringScheme(Scheme):
             compass_t=decisions.time,
             compass_accepted=decisions.accepted,
             compass_field_ok=decisions.field_ok,
-            degraded=output.degraded,
+            degraded=degraded,
             counts={
                 "filter_updates": int(update_t.size),
-                "navigation_steps": int(output.t.size),
+                "navigation_steps": int(output_times.size),
                 "compass_used": int(decisions.accepted.sum()),
             },
             timing=clock.seconds,
