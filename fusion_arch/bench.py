@@ -188,9 +188,10 @@ def long_log_scenario(minutes: float, base: str = "waypoint_tour") -> Scenario:
     return instantiate(config)
 
 
-def _simulate_long_log(minutes: float, path: Path) -> None:
+def _simulate_long_log(minutes: float, path: Path, base: str) -> None:
     """Child: simulate one run of the long log and save it without truth."""
-    log = simulate(long_log_scenario(minutes), _component("sensors", SENSORS), runs=1, seed=SEED)
+    scenario = long_log_scenario(minutes, base)
+    log = simulate(scenario, _component("sensors", SENSORS), runs=1, seed=SEED)
     log.without_truth().save(path)
 
 
@@ -216,11 +217,14 @@ def _estimate_long_log(path: Path, rate_hz: float, scheme: str) -> dict[str, flo
     }
 
 
-def long_log(minutes: float, workdir: Path, rate_hz: float = 10.0) -> dict[str, float]:
-    """Simulate (child 1) and estimate (child 2) a long log; the estimate child's report."""
-    path = workdir / f"long_{minutes:g}min.npz"
+def long_log(
+    minutes: float, workdir: Path, rate_hz: float = 10.0, base: str = "waypoint_tour"
+) -> dict[str, float]:
+    """Simulate (child 1) and estimate (child 2) a long log of ``base`` repeated; the estimate
+    child's report."""
+    path = workdir / f"long_{base}_{minutes:g}min.npz"
     if not path.exists():
-        _child(["_simulate", str(minutes), str(path)])
+        _child(["_simulate", str(minutes), str(path), base])
     report = json.loads(_child(["_estimate", str(path), str(rate_hz), "indirect_feedback"]))
     return {"minutes": minutes, **report}
 
@@ -305,14 +309,14 @@ def _print_table(title: str, rows: list[dict[str, float | str]]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "_simulate":
-        _simulate_long_log(float(argv[1]), Path(argv[2]))
+        _simulate_long_log(float(argv[1]), Path(argv[2]), argv[3])
         return 0
     if argv and argv[0] == "_estimate":
         print(json.dumps(_estimate_long_log(Path(argv[1]), float(argv[2]), argv[3])))
         return 0
     parser = argparse.ArgumentParser(prog="python -m fusion_arch.bench", description=__doc__)
     parser.add_argument("--schemes", nargs="*", default=list(DEFAULT_SCHEMES))
-    parser.add_argument("--rates", nargs="*", type=float, default=[1.0, 10.0, 100.0])
+    parser.add_argument("--rates", nargs="*", type=float, default=[10.0])
     parser.add_argument("--scenario", default="waypoint_tour", help="scenario of the K = 1 rows")
     parser.add_argument("--batch-scenario", default="paper_corridor")
     parser.add_argument(
