@@ -43,7 +43,7 @@ from fusion_arch.nav.error_model import (
     step_jacobians,
     velocity_difference,
 )
-from fusion_arch.nav.navigation import THETA, VX, InsSource, NavTrajectory
+from fusion_arch.nav.navigation import INS_ACCELEROMETER, THETA, VX, NavTrajectory
 from fusion_arch.nav.preintegration import NavInputs
 
 #: The error layout: pose, INS velocity, the ten parameter errors (the 15 states of
@@ -108,7 +108,7 @@ class ErrorStateContext:
         start = trajectory.initial_state
         start_velocity = start[:, VX:] + self.error[:, VX:N_NAV]
         start_speed = np.sum(start_velocity * unit(start[:, THETA]), axis=-1)
-        integrated = trajectory.increments.ins_source == InsSource.ACCELEROMETER
+        integrated = trajectory.increments.ins_source == INS_ACCELEROMETER
         speed = np.where(integrated, speed, start_speed[:, None])
         rate = np.zeros(self.block.runs) if self.previous_rate is None else self.previous_rate
         return predicted_rate_readings(
