@@ -143,8 +143,9 @@ def time_scheme(scheme: Scheme, log: SensorLog) -> SchemeTiming:
     return SchemeTiming(cpu_s=cpu, wall_s=wall, updates=max(updates, 1), runs=log.runs, size=size)
 
 
-def filterpy_loop(size: LoopSize, updates: int, seed: int = 0) -> float:
-    """Process seconds of a straightforward filterpy filter of ``size`` over ``updates`` updates.
+def filterpy_loop(size: LoopSize, updates: int, seed: int = 0, repeats: int = 3) -> float:
+    """Process seconds of a straightforward filterpy filter of ``size`` over ``updates`` updates
+    (the least of ``repeats`` measurements: the loop is short, and the machine shared).
 
     Per update: Φ = F_J ⋯ F_1 (J dense n×n products of near-identity per-step transitions, the
     structure of an error-state model: identity plus a coupling of the first rows), then
@@ -165,15 +166,20 @@ def filterpy_loop(size: LoopSize, updates: int, seed: int = 0) -> float:
     kf.H = rng.standard_normal((m, n))
     kf.R = np.eye(m) * 1e-2
     measurements = 1e-2 * rng.standard_normal((updates, m))
-    started = time.process_time()
-    for u in range(updates):
-        phi = transitions[0]
-        for f in transitions[1:]:
-            phi = f @ phi
-        kf.F = phi
-        kf.predict()
-        kf.update(measurements[u])
-    return time.process_time() - started
+    best = math.inf
+    for _ in range(max(1, repeats)):
+        kf.x = np.zeros((n, 1))
+        kf.P = np.eye(n) * 1e-2
+        started = time.process_time()
+        for u in range(updates):
+            phi = transitions[0]
+            for f in transitions[1:]:
+                phi = f @ phi
+            kf.F = phi
+            kf.predict()
+            kf.update(measurements[u])
+        best = min(best, time.process_time() - started)
+    return best
 
 
 # ---------------------------------------------------------------------------- long logs
