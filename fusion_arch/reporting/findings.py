@@ -58,6 +58,11 @@ PAPER_SCENARIO = "paper_corridor"
 PAPER_RATE_HZ = 10.0
 PAPER_SCHEME = "indirect_feedback"
 WINNER_METRIC = "final_err_m"
+#: A study whose runs have no score (a recorded log with neither truth nor a reference).
+UNSCORED_SENTENCE = (
+    "Not scored: the log has neither truth nor a reference, so no accuracy can be compared"
+    " (the estimates are in the job folders; divergence flags below come from the innovations)."
+)
 
 
 def choose_rate(rates: Sequence[float], requested: float | None = None) -> float:
@@ -359,14 +364,23 @@ def findings(
         study_runs = _study_rows(sweep.runs, keys, values)
         compass = _compass_sentence(rows, figure_rates.get(values, PAPER_RATE_HZ))
         divergence = _divergence_sentence(rows)
-        groups = [
-            " ".join(_winner_sentence(w) for w in winners(rows)),
-            _rate_sentence(rows, study_runs),
-            " ".join(text for text in (compass, divergence) if text),
-            _paper_sentence(study_runs),
-        ]
+        if not np.isfinite(study_runs[WINNER_METRIC].to_numpy(dtype=float)).any():
+            groups = [UNSCORED_SENTENCE, divergence or ""]
+        else:
+            groups = _scored_groups(rows, study_runs, compass, divergence)
         texts = [g for g in groups if g]
         if several:
             texts[0] = f"**{study_label(keys, values)}.** {texts[0]}"
         paragraphs.extend(texts)
     return paragraphs
+
+
+def _scored_groups(
+    rows: pd.DataFrame, study_runs: pd.DataFrame, compass: str | None, divergence: str | None
+) -> list[str | None]:
+    return [
+        " ".join(_winner_sentence(w) for w in winners(rows)),
+        _rate_sentence(rows, study_runs),
+        " ".join(text for text in (compass, divergence) if text),
+        _paper_sentence(study_runs),
+    ]

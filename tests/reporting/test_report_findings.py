@@ -155,3 +155,14 @@ def test_paper_comparison_only_for_the_paper_corridor() -> None:
     )
     assert _paper_sentence(runs) == ""
     assert "4 cm" in _paper_sentence(runs.assign(scenario="paper_corridor"))
+
+
+def test_an_unscored_log_says_so_instead_of_comparing(tmp_path: Path) -> None:
+    """A recorded log without truth or reference (NaN final errors at every rate): the findings
+    say it is not scored, never that the schemes give identical results or who wins."""
+    write_sweep(tmp_path, scenario="jackal_test2", error_scale=math.nan)
+    sweep = load_sweep(tmp_path)
+    summary = summarize(sweep)
+    text = " ".join(findings(sweep, summary, {("jackal_test2", "mems_2012", "field_strength"): 10}))
+    assert text.startswith("Not scored: the log has neither truth nor a reference")
+    assert "identical results" not in text and "lowest mean final error" not in text
