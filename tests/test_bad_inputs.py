@@ -8,28 +8,13 @@ The README's table of bad inputs lists the same cases.
 from __future__ import annotations
 
 import hashlib
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_support import fusion_arch
 
 from fusion_arch.log import SensorLog
-
-
-def fusion_arch(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "CI": "1"}
-    env.pop("FUSION_ARCH_DEBUG", None)
-    return subprocess.run(
-        [sys.executable, "-m", "fusion_arch", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=env,
-        cwd=cwd,
-    )
 
 
 def _digest(folder: Path) -> dict[str, str]:

@@ -3,13 +3,11 @@ reads a recorded log, task=identify writes an editable YAML that tuning=file rea
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_support import fusion_arch
 from hydra import compose, initialize_config_module
 
 from fusion_arch.errors import ConfigError
@@ -45,18 +43,6 @@ def _figures(tuning: Tuning) -> np.ndarray:
             tuning.prior_std(),
             tuning.random_walk(),
         ]
-    )
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "CI": "1"}
-    env.pop("FUSION_ARCH_DEBUG", None)
-    return subprocess.run(
-        [sys.executable, "-m", "fusion_arch", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=env,
     )
 
 
@@ -187,7 +173,7 @@ def test_identify_task_writes_a_tuning_that_file_reads_back(
     tmp_path: Path, real_datasets: Path
 ) -> None:
     path = tmp_path / "librsf.yaml"
-    proc = _cli("task=identify", "dataset=librsf_indoor_uwb", f"output.tuning={path}")
+    proc = fusion_arch("task=identify", "dataset=librsf_indoor_uwb", f"output.tuning={path}")
     assert proc.returncode == 0, proc.stderr
     assert path.is_file() and "encoder_speed_std_m_per_s" in proc.stdout
     base = ["dataset=librsf_indoor_uwb", "scheme=direct_filter", "filter.rate_hz=1"]
@@ -198,7 +184,7 @@ def test_identify_task_writes_a_tuning_that_file_reads_back(
             from_file["results"][column], identified["results"][column], rtol=0, atol=1e-9
         )
     # refused without overwrite, like output.log
-    again = _cli("task=identify", "dataset=librsf_indoor_uwb", f"output.tuning={path}")
+    again = fusion_arch("task=identify", "dataset=librsf_indoor_uwb", f"output.tuning={path}")
     assert again.returncode == 2 and "output.tuning" in again.stderr
 
 
@@ -213,7 +199,7 @@ def test_identify_task_writes_a_tuning_that_file_reads_back(
     ],
 )
 def test_bad_tuning_input_is_one_line_exit_2(args: list[str], message: str) -> None:
-    proc = _cli(*args, "mc.runs=1")
+    proc = fusion_arch(*args, "mc.runs=1")
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fusion-arch: error: "), proc.stderr

@@ -8,30 +8,15 @@ and exported as TUM files that evo scores to the same ATE.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from bag_support import FIX, IMU, ODOM, write_synthetic_bag
+from cli_support import fusion_arch
 from evo.core import metrics as evo_metrics
 from evo.core import sync
 from evo.tools import file_interface
-
-
-def fusion_arch(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "fusion_arch", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "CI": "1"},
-        check=False,
-    )
-
 
 BAG_ARGS = (
     "dataset=rosbag",
