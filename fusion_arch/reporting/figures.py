@@ -49,6 +49,12 @@ from fusion_arch.reporting.aggregate import (
     nearest_rate_rows,
     varying_study_keys,
 )
+from fusion_arch.reporting.cost_check import (
+    DISAGREEMENT_FACTOR,
+    CostCheck,
+    cost_check,
+    cpu_column,
+)
 from fusion_arch.reporting.findings import PAPER_SCHEME
 from fusion_arch.reporting.text import format_rate, study_label
 
@@ -300,24 +306,21 @@ def accuracy_vs_rate(ctx: FigureContext) -> tuple[Figure, str, str]:
     return figure, title, caption
 
 
-def _cpu_column(summary: pd.DataFrame) -> str:
-    """``cpu_s_per_sim_s`` where single-run jobs measured it, else ``batch_cpu_s_per_sim_s``."""
-    single = summary.get("cpu_s_per_sim_s_mean")
-    if single is not None and np.isfinite(single.to_numpy(dtype=float)).any():
-        return "cpu_s_per_sim_s"
-    return "batch_cpu_s_per_sim_s"
-
-
 def cost_vs_rate(ctx: FigureContext) -> tuple[Figure, str, str]:
     _require_rates(ctx)
-    figure = _new_figure(10, 4.5)
-    left, right = figure.subplots(1, 2)
-    cpu = _cpu_column(ctx.summary)
+    figure = _new_figure(15, 4.5)
+    left, right, check_ax = figure.subplots(1, 3)
+    cpu = cpu_column(ctx.summary)
     drawn = _rate_axes(left, cpu, "CPU s per simulated s", ctx, loglog=True)
     drawn |= _rate_axes(right, "flops_per_sim_s", "flops per simulated s (model)", ctx, True)
     if not drawn:
         raise NoData(f"no positive {cpu} or flops_per_sim_s")
-    for ax in (left, right):
+    check = cost_check(ctx.summary)
+    if check is not None:
+        _cost_check_axes(check_ax, check, ctx)
+    else:
+        check_ax.set_axis_off()
+    for ax in (left, right, check_ax):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize="small")
     title = f"Compute cost vs filter rate — {ctx.study}"
@@ -329,9 +332,31 @@ def cost_vs_rate(ctx: FigureContext) -> tuple[Figure, str, str]:
     )
     caption = (
         f"{measured} (time.process_time), error bars over jobs where a configuration ran more"
-        " than once; flops from the analytic model of each scheme."
+        " than once; flops from the analytic model of each scheme. Right: the model checked —"
+        " measured CPU time against the flop count times one fitted cost per flop (median over"
+        f" the configurations); outside the dotted lines (×{DISAGREEMENT_FACTOR:g}) the model"
+        " disagrees with the measurement."
     )
     return figure, title, caption
+
+
+def _cost_check_axes(ax, check: CostCheck, ctx: FigureContext) -> None:
+    modelled = check.seconds_per_flop * check.rows["flops"]
+    for scheme, rows in check.rows.groupby("scheme", sort=True):
+        ax.loglog(
+            check.seconds_per_flop * rows["flops"],
+            rows["cpu_s"],
+            "o",
+            color=ctx.color(str(scheme)),
+            label=str(scheme),
+        )
+    span = np.array([modelled.min(), modelled.max()]) * np.array([0.5, 2.0])
+    ax.loglog(span, span, "k-", lw=0.8)
+    for factor in (DISAGREEMENT_FACTOR, 1.0 / DISAGREEMENT_FACTOR):
+        ax.loglog(span, factor * span, "k:", lw=0.8)
+    ax.set_xlabel(f"model: flops × {check.seconds_per_flop:.2e} s per flop")
+    ax.set_ylabel("measured CPU s per simulated s")
+    ax.grid(True, which="both", alpha=0.3)
 
 
 def _interp_truth(data: dict[str, np.ndarray], t: np.ndarray) -> np.ndarray:

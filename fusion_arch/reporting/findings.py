@@ -33,6 +33,7 @@ from fusion_arch.reporting.aggregate import (
     t_quantile,
     varying_study_keys,
 )
+from fusion_arch.reporting.cost_check import DISAGREEMENT_FACTOR, cost_check
 from fusion_arch.reporting.text import format_ci, format_number, format_rate, study_label
 
 __all__ = [
@@ -294,6 +295,42 @@ def _paper_sentence(study_runs: pd.DataFrame) -> str:
     )
 
 
+def _cost_sentence(rows: pd.DataFrame) -> str | None:
+    """Where the flop model and the measured CPU time disagree (:mod:`.cost_check`)."""
+    check = cost_check(rows)
+    if check is None:
+        return None
+    bad = check.disagreeing
+    head = (
+        f"Cost model check ({check.cpu} against the analytic flop count): one flop costs"
+        f" {check.seconds_per_flop:.2g} s at the median over {len(check.rows)} configurations;"
+        f" the model is within ×{DISAGREEMENT_FACTOR:g} of the measured time for"
+        f" {len(check.rows) - len(bad)} of them"
+    )
+    if bad.empty:
+        return head + "."
+    parts = []
+    for scheme, group in bad.groupby("scheme", sort=True):
+        low, high = float(group["ratio"].min()), float(group["ratio"].max())
+        low_text, high_text = format_number(low), format_number(high)
+        ratio = low_text if low_text == high_text else f"{low_text}–{high_text}"
+        rates = ", ".join(format_rate(float(r)) for r in sorted(group["filter_rate_hz"]))
+        parts.append(f"{scheme} at {rates} (measured ×{ratio} the model)")
+    why = []
+    if (bad["ratio"] > 1).any():
+        why.append(
+            "measured above the model: a flop count does not see per-step interpreter overhead,"
+            " which dominates where few flops are done per call"
+        )
+    if (bad["ratio"] < 1).any():
+        why.append(
+            "measured below the model: less time per counted flop (larger matrices run nearer"
+            " BLAS speed, or the model counts work the code's structure skips)"
+        )
+    reason = "; ".join(why)
+    return f"{head}; it disagrees for {'; '.join(parts)}. {reason[0].upper()}{reason[1:]}."
+
+
 def _divergence_sentence(rows: pd.DataFrame) -> str | None:
     bad = rows[rows["diverged_fraction"] > 0]
     if bad.empty:
@@ -383,4 +420,5 @@ def _scored_groups(
         _rate_sentence(rows, study_runs),
         " ".join(text for text in (compass, divergence) if text),
         _paper_sentence(study_runs),
+        _cost_sentence(rows),
     ]
