@@ -43,3 +43,7 @@ def simulated(scenario: str, sensors: str, runs: int, seed: int = 2012) -> Senso
     return simulate(
         component("scenario", scenario), component("sensors", sensors), runs=runs, seed=seed
     )
+
+
+#: The schemes that run the filtering loop (the baselines do not).
+FILTERED = [s for s in SCHEMES if make_scheme(s).uses_filter]

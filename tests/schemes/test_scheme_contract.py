@@ -9,14 +9,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from scheme_support import SCHEMES, make_scheme, simulated
+from scheme_support import FILTERED, SCHEMES, make_scheme, simulated
 
 from fusion_arch.angles import wrap_angle
 from fusion_arch.estimate import Estimate
 from fusion_arch.schemes.base import SchemeError
 from fusion_arch.truth_sampling import pose_at
-
-FILTERED = [s for s in SCHEMES if make_scheme(s).uses_filter]
 
 
 def _arrays(est: Estimate) -> dict[str, np.ndarray]:

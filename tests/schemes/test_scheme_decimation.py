@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scheme_support import SCHEMES, make_scheme, simulated
+from scheme_support import FILTERED, make_scheme, simulated
 
 from fusion_arch.schemes.base import Decimation, FilteringScheme, FilterSettings, SchemeError
 
@@ -28,11 +28,10 @@ def test_record_every_must_be_a_whole_number(every) -> None:
         FilterSettings.from_config(10.0, record_every=every)
 
 
-@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("name", FILTERED)
 def test_decimated_estimate_equals_the_kept_samples_of_the_full_one(name: str) -> None:
     scheme = make_scheme(name)
-    if not isinstance(scheme, FilteringScheme):
-        pytest.skip("baselines do not use the filtering loop")
+    assert isinstance(scheme, FilteringScheme)
     log = simulated("paper_corridor", "mems_2012", 2)
     full = make_scheme(name).run(log)
     scheme.filter_settings = FilterSettings.from_config(10.0, record_every=7)
