@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import socket
 import sys
 import time
 from collections.abc import Callable
@@ -44,6 +45,7 @@ from fusion_arch.errors import ConfigError, LogError, UserError, one_line
 from fusion_arch.faults import FaultInjection
 from fusion_arch.gating import CompassGate
 from fusion_arch.job_resources import (
+    MAIN_HOST_VARIABLE,
     MAIN_PID_VARIABLE,
     apply_threads,
     choose_threads,
@@ -674,7 +676,9 @@ def _composition_message(exc: BaseException) -> str:
 
 def main() -> None:
     """Console entry point ``fusion-arch``: user errors are one line and exit status 2."""
-    os.environ.setdefault(MAIN_PID_VARIABLE, str(os.getpid()))
+    if MAIN_PID_VARIABLE not in os.environ:
+        os.environ[MAIN_PID_VARIABLE] = str(os.getpid())
+        os.environ[MAIN_HOST_VARIABLE] = socket.gethostname()
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises; this function reports
     try:
         _hydra_entry()

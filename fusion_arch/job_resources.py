@@ -19,6 +19,7 @@ unsupervised. Its folder is left incomplete, and the resumed sweep redoes it.
 from __future__ import annotations
 
 import os
+import socket
 import threading
 import time
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 __all__ = [
+    "MAIN_HOST_VARIABLE",
     "MAIN_PID_VARIABLE",
     "ThreadChoice",
     "apply_threads",
@@ -36,8 +38,10 @@ __all__ = [
     "watch_parent",
 ]
 
-#: Environment variable holding the PID of the process that started the sweep.
+#: Environment variable holding the PID of the process that started the sweep …
 MAIN_PID_VARIABLE = "FUSION_ARCH_MAIN_PID"
+#: … and the host it runs on (a PID means nothing on another node, e.g. a SLURM job's).
+MAIN_HOST_VARIABLE = "FUSION_ARCH_MAIN_HOST"
 WATCH_INTERVAL_S = 0.2
 _watching: set[int] = set()
 
@@ -127,15 +131,31 @@ def apply_threads(threads: int) -> dict[str, Any]:
     return {"threads": int(threads), "pools": pools}
 
 
+def _alive(pid: int) -> bool:
+    """The process ``pid`` exists (signal 0 probes without sending anything)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
 def watch_parent() -> bool:
     """In a worker of the sweep's process, end this process when that parent dies.
 
     Returns True if a watchdog was started (this process is a child of the sweep's process).
     """
     main = os.environ.get(MAIN_PID_VARIABLE, "")
-    if not main.isdigit() or int(main) == os.getpid() or os.getppid() != int(main):
+    if not main.isdigit() or int(main) == os.getpid():
         return False
     parent = int(main)
+    if os.getppid() != parent:
+        same_host = os.environ.get(MAIN_HOST_VARIABLE) == socket.gethostname()
+        if same_host and not _alive(parent):  # a worker took this job after the sweep died
+            os._exit(75)
+        return False  # another process tree (a launcher's own worker): not ours to watch
     if parent in _watching:  # a reused worker: one watchdog is enough
         return True
     _watching.add(parent)

@@ -83,15 +83,18 @@ FORMAT_NAME = "fusion_arch.sensorlog"
 #: odometry frame by an unknown rigid transform that scoring estimates (metrics.align).
 REFERENCE_FRAMES: tuple[str, ...] = ("odometry", "external")
 
-#: Stream name -> (column names, unit): the stream names a SensorLog accepts. The five core
-#: streams are here; a new sensor's module adds its own with :func:`register_stream`, and a log
-#: file declares the columns and unit of every stream it holds.
+#: Stream name -> (column names, unit): the stream names a SensorLog accepts. The project's own
+#: streams are all here, so the results' columns (one ``implausible_<stream>`` per stream,
+#: :mod:`fusion_arch.metrics.registry`) do not depend on which modules were imported first; a
+#: user's new sensor module adds its own with :func:`register_stream`, and a log file declares the
+#: columns and unit of every stream it holds.
 STREAM_COLUMNS: dict[str, tuple[tuple[str, ...], str]] = {
     "encoders": (("v_left", "v_right"), "m/s"),
     "gyro": (("omega_z",), "rad/s"),
     "accelerometer": (("a_x", "a_y"), "m/s^2"),
     "magnetometer": (("b_x", "b_y", "b_z"), "T"),
     "compass": (("heading",), "rad"),
+    "position_fix": (("x", "y"), "m"),  # fusion_arch.sensors.position_fix (GNSS/UWB-like)
 }
 
 
