@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fusion_arch.metrics.registry import PLAUSIBILITY_METRICS
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 
 RATES = (1.0, 10.0, 100.0)
@@ -97,8 +98,8 @@ def results_frame(
     frame["compass_accept_rate"] = rng.uniform(0.3, 0.4, runs) if has_filter else np.nan
     frame["compass_precision"] = rng.uniform(0.9, 1.0, runs) if has_filter else np.nan
     frame["compass_recall"] = rng.uniform(0.5, 0.6, runs) if has_filter else np.nan
-    for stream in ("encoders", "gyro", "accelerometer", "magnetometer", "compass"):
-        frame[f"implausible_{stream}"] = np.zeros(runs, dtype=np.int64)
+    for metric in PLAUSIBILITY_METRICS:  # one column per stream the project declares
+        frame[metric.name] = np.zeros(runs, dtype=np.int64)
     frame["diverged"] = False
     frame["diverged_reason"] = ""
     frame["cpu_s_per_sim_s"] = (1e-4 if not has_filter else 1e-3 * rate) * (1 + seed / 100)
