@@ -34,24 +34,18 @@ from fusion_arch.log import SensorLog
 from fusion_arch.metrics.alignment import AlignmentError, align_to_reference
 from fusion_arch.metrics.association import associate
 from fusion_arch.metrics.reference import ReferenceScores
-from fusion_arch.metrics.series import compass_series, decimation_indices, navigation_series
+from fusion_arch.metrics.series import (
+    ESTIMATE_SENSOR_KEYS,
+    compass_series,
+    decimation_indices,
+    navigation_series,
+)
 
 __all__ = ["REFERENCE_SERIES_KEYS", "reference_series"]
 
 #: The keys of series.npz for a job scored against a reference.
 REFERENCE_SERIES_KEYS: tuple[str, ...] = (
-    "est_t",
-    "est_pose",
-    "dr_pose",
-    "nav_t",
-    "heading_encoder",
-    "heading_gyro",
-    "rate_encoder",
-    "rate_gyro",
-    "compass_t",
-    "compass_heading",
-    "compass_accepted",
-    "field_strength_T",
+    *ESTIMATE_SENSOR_KEYS,
     "ref_t",
     "ref_position",
     "ref_source",

@@ -38,10 +38,9 @@ from fusion_arch.nav import initial_state, preintegrate, propagate, step_increme
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 from fusion_arch.schemes.baselines import without_inertial
 
-#: The keys of series.npz, in the order of this docstring.
-SERIES_KEYS: tuple[str, ...] = (
-    "truth_t",
-    "truth_pose",
+#: The keys every series.npz holds, from the estimate and the log's own sensors (shared with the
+#: reference-log series, :mod:`fusion_arch.metrics.reference_series`).
+ESTIMATE_SENSOR_KEYS: tuple[str, ...] = (
     "est_t",
     "est_pose",
     "dr_pose",
@@ -54,6 +53,13 @@ SERIES_KEYS: tuple[str, ...] = (
     "compass_heading",
     "compass_accepted",
     "field_strength_T",
+)
+
+#: The keys of series.npz, in the order of this docstring.
+SERIES_KEYS: tuple[str, ...] = (
+    "truth_t",
+    "truth_pose",
+    *ESTIMATE_SENSOR_KEYS,
     "update_t",
     "nees_mean",
     "nees_runs",
@@ -62,6 +68,7 @@ SERIES_KEYS: tuple[str, ...] = (
 )
 
 __all__ = [
+    "ESTIMATE_SENSOR_KEYS",
     "SERIES_KEYS",
     "SeriesMerger",
     "compass_series",
