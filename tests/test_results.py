@@ -5,29 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from estimate_support import pose_only_estimate
 
-from fusion_arch.estimate import Estimate
 from fusion_arch.log import Reference, SensorLog, Stream
 from fusion_arch.results import export_tum
-
-
-def estimate_of(t: np.ndarray, pose: np.ndarray) -> Estimate:
-    k, n = pose.shape[:2]
-    return Estimate(
-        scheme="hand_made",
-        t=t,
-        pose=pose,
-        update_t=np.zeros(0),
-        pose_covariance=np.zeros((k, 0, 3, 3)),
-        parameters=np.zeros((k, 0, 10)),
-        parameter_std=np.zeros((k, 0, 10)),
-        nis=np.zeros((k, 0)),
-        nis_dof=np.zeros((k, 0)),
-        compass_t=np.zeros(0),
-        compass_accepted=np.zeros((k, 0), dtype=bool),
-        compass_field_ok=np.zeros((k, 0), dtype=bool),
-        degraded=np.zeros((k, n), dtype=bool),
-    )
 
 
 def _log(reference: Reference | None) -> SensorLog:
@@ -48,7 +29,7 @@ def _rows(path: Path) -> np.ndarray:
 def test_without_truth_or_reference_only_estimates_are_written(tmp_path: Path) -> None:
     t = np.linspace(0.0, 10.0, 101)
     pose = np.stack([np.stack([t, 0.1 * t, 0.01 * t], 1)] * 2)
-    written = export_tum(tmp_path, _log(None), estimate_of(t, pose))
+    written = export_tum(tmp_path, _log(None), pose_only_estimate(t, pose))
     assert sorted(p.name for p in written) == ["run_0000_estimate.tum", "run_0001_estimate.tum"]
     rows = _rows(tmp_path / "trajectories" / "run_0001_estimate.tum")
     np.testing.assert_allclose(rows[:, :3], np.column_stack([t, t, 0.1 * t]), atol=1e-9)
@@ -60,7 +41,7 @@ def test_reference_and_the_estimate_at_its_stamps(tmp_path: Path) -> None:
     pose = np.stack([t, 0.1 * t, 0.01 * t], 1)[None]
     ref_t = np.arange(-1.05, 11.0, 0.5)
     reference = Reference(t=ref_t, position=np.column_stack([ref_t, -ref_t]))  # no heading
-    export_tum(tmp_path, _log(reference), estimate_of(t, pose))
+    export_tum(tmp_path, _log(reference), pose_only_estimate(t, pose))
     folder = tmp_path / "trajectories"
     assert sorted(p.name for p in folder.iterdir()) == [
         "reference.tum",
