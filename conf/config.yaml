@@ -44,8 +44,12 @@ task: compare
 #   auto = se2 for a reference in an external frame (GPS, motion capture), none for one in the
 #   log's odometry frame. The alignment used is recorded in meta.json. Simulated truth is never
 #   aligned (it shares the estimate's frame).
+#   metrics.against (simulations): truth (default) | reference — score against the grade's
+#   simulated reference sensor (sensors.reference, e.g. GPS) as a recorded log is scored against
+#   its GPS, SE(2)-aligned under metrics.align=auto; truth-only metrics (NEES, …) are then NaN.
 metrics:
   align: auto
+  against: truth
 
 output:
   dir: null

@@ -22,7 +22,7 @@ import socket
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -104,6 +104,9 @@ class Components:
     #: where the filter's assumptions come from (conf/tuning) and what they resolved to
     tuning_choice: TuningChoice = field(default_factory=TuningChoice)
     tuning: Tuning | None = None
+    #: ``tuning=identified`` on a simulation: the scheme of one run, identified from that run's
+    #: own streams (each run is a log of its own robot); ``scheme`` is run 0's
+    scheme_for_run: Callable[[SensorLog], Scheme] | None = None
 
 
 def _config_error(group: str, exc: BaseException) -> ConfigError | None:
@@ -205,10 +208,17 @@ def instantiate_components(cfg: DictConfig) -> Components:
     elif not choice.needs_log:
         tuning = _resolve_tuning(choice, sensors, None)
     elif cfg.task == "compare":
-        _resolve_tuning(choice, sensors, None)  # the one-line refusal: no log to identify from
+        tuning = _resolve_tuning(choice, sensors, _identification_log(cfg, scenario, sensors))
     scheme = None
+    scheme_for_run = None
     if OmegaConf.select(cfg, "scheme") is not None and tuning is not None:
         scheme = instantiate_scheme(cfg.scheme, filter_settings, gating, sensors, tuning)
+        if choice.needs_log and dataset is None:
+
+            def scheme_for_run(log: SensorLog) -> Scheme:
+                own = _resolve_tuning(choice, sensors, _as_recorded(log))
+                return instantiate_scheme(cfg.scheme, filter_settings, gating, sensors, own)
+
     return Components(
         scenario,
         sensors,
@@ -220,7 +230,19 @@ def instantiate_components(cfg: DictConfig) -> Components:
         faults,
         choice,
         tuning,
+        scheme_for_run,
     )
+
+
+def _identification_log(cfg: DictConfig, scenario: Scenario, sensors: SensorSuite) -> SensorLog:
+    """``tuning=identified`` on a simulation: run 0 as a user would have recorded it (the
+    components' scheme and tuning; the job identifies every run from itself, ``scheme_for_run``)."""
+    return _as_recorded(simulate(scenario, sensors, runs=[0], seed=int(cfg.mc.seed)))
+
+
+def _as_recorded(log: SensorLog) -> SensorLog:
+    """A simulated run as a user's recording: its sensor streams, no truth, no reference."""
+    return replace(log.without_truth(), reference=None)
 
 
 def _resolve_tuning(choice: TuningChoice, sensors: SensorSuite, log: SensorLog | None) -> Tuning:
@@ -476,7 +498,8 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
         )
     else:
         _check_rate_for_sensors(cfg, components)
-        _align_setting(cfg, has_truth=True)
+        against = _against_setting(cfg, components)
+        align = _align_setting(cfg, has_truth=against == "truth")
         progress(f"{label}: {int(cfg.mc.runs)} Monte Carlo run(s)")
         output = compare_simulated(
             components.scenario,
@@ -491,6 +514,9 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
             plausibility=components.plausibility,
             tum_dir=tum_dir,
             progress=progress,
+            against=against,
+            align=align,
+            scheme_for_run=components.scheme_for_run,
         )
     for note in output.notes:
         progress(f"{label}: {note}")
@@ -519,6 +545,26 @@ def warn_divergence(label: str, table: Any) -> None:
         f"{label}: {len(flagged)} of {len(table)} run(s) diverged"
         f" ({'; '.join(reasons) or 'no reason recorded'}); their estimates are not usable"
     )
+
+
+#: ``metrics.against``: what a simulation is scored against
+AGAINST_CHOICES = ("truth", "reference")
+
+
+def _against_setting(cfg: DictConfig, components: Components) -> str:
+    """``metrics.against``, checked: ``reference`` needs a grade with a reference sensor."""
+    against = str(OmegaConf.select(cfg, "metrics.against", default="truth"))
+    if against not in AGAINST_CHOICES:
+        raise ConfigError(
+            f"metrics.against must be one of {', '.join(AGAINST_CHOICES)}, got {against!r}"
+        )
+    if against == "reference" and components.sensors.reference is None:
+        raise ConfigError(
+            f"metrics.against=reference needs a sensor grade with a reference sensor;"
+            f" sensors={components.sensors.name} has none (sensors.reference), e.g."
+            " sensors=ugv_wheel_controller_ahrs"
+        )
+    return against
 
 
 def _align_setting(cfg: DictConfig, has_truth: bool) -> str:

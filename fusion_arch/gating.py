@@ -34,6 +34,11 @@ from distant iron, more near a source the field-strength test misses). The gate 
 size, ``residual_heading_std_deg``; schemes add its square to the compass noise variance. Without
 it, a perfect (``ideal``) compass in a disturbed building would be trusted to the last digit.
 
+A log without a magnetometer (many robots publish an AHRS heading but no magnetic field) cannot
+run the magnetometer tests; a gate with ``without_magnetometer_chi2_probability`` set (the shipped
+``field_strength`` and ``combined`` gates: 0.99) then tests each reading's innovation against χ²
+at that probability instead (:meth:`CompassGate.for_log`), a gate without it refuses the log.
+
 ``B_start`` and ``I_start`` are per-run means over the magnetometer samples of the first
 ``start_window_s`` seconds (the robot stands still at the start point). A compass sample takes the
 magnetometer sample nearest in time; with none within 1.5 magnetometer periods, or a dropped one,
@@ -43,7 +48,7 @@ the magnetometer tests fail for that sample (nothing confirms the field is clean
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -70,6 +75,10 @@ class CompassGate:
     start_window_s: float = 1.0
     residual_heading_std_deg: float = 0.5
     stuck_compass_tolerance_deg: float | None = None
+    #: on a log without a magnetometer the magnetometer tests cannot run: with a probability
+    #: here they give way to the innovation χ² test at it (as ``gating=chi2``; a user's bag
+    #: often has an AHRS heading but no magnetic-field topic); None: such a log is refused
+    without_magnetometer_chi2_probability: float | None = None
 
     def __post_init__(self) -> None:
         if self.field_strength_tolerance is not None and not self.field_strength_tolerance > 0:
@@ -112,9 +121,24 @@ class CompassGate:
             or self.stuck_compass_tolerance_deg is not None
         )
 
+    def for_log(self, log: SensorLog) -> CompassGate:
+        """The gate that runs on ``log``: itself, or — magnetometer tests, no magnetometer, and
+        a fallback probability — its χ² fallback (module doc)."""
+        fallback = self.without_magnetometer_chi2_probability
+        if not self.uses_magnetometer or log.has("magnetometer") or fallback is None:
+            return self
+        return replace(
+            self,
+            field_strength_tolerance=None,
+            inclination_tolerance_deg=None,
+            stuck_compass_tolerance_deg=None,
+            chi2_probability=self.chi2_probability or fallback,
+            min_healthy_s=0.0,
+        )
+
     def check_log(self, log: SensorLog) -> None:
         """Fail before any work if the gate needs a stream the log lacks."""
-        if self.uses_magnetometer and not log.has("magnetometer"):
+        if self.for_log(log).uses_magnetometer and not log.has("magnetometer"):
             raise GatingError(
                 f"gating {self.name!r} needs a magnetometer stream and this log has none;"
                 " use gating=none or gating=chi2"

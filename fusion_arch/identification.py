@@ -15,7 +15,8 @@ Methods (T: a stream's median sample period [s]):
   from both ends (start and stop transients). Stationary segments are split at timestamp gaps
   longer than 1.5 T, so every segment is uniformly sampled.
 * **Gyro and accelerometer (stationary segments).** Bias: the mean reading (correction form
-  ``corrected = raw + b``, so the prior mean of b is minus the mean). Angle / velocity random walk
+  ``corrected = raw + b``, so the prior mean of b is minus the mean) — for the gyro, of the first
+  segment: the prior is the bias at the start. Angle / velocity random walk
   N from the overlapping Allan deviation σ(τ) (IEEE Std 952-1997 Annex C; El-Sheimy, Hou & Niu,
   IEEE Trans. Instrum. Meas. 57(1), 2008; :mod:`fusion_arch.sensors.allan`): on the slope −½ of
   white rate noise σ(τ) = N/√τ, so N is the geometric mean of σ(τ)·√τ for τ ≤ ``allan_tau_max_s``
@@ -66,8 +67,13 @@ Methods (T: a stream's median sample period [s]):
   σ_c² = (robust var(Δd) − N²Δt)/2. Disturbance: the structure function D(τ) = mean (d(t+τ) −
   d(t))² grows with τ while the disturbance decorrelates and saturates at its time scale τ_d,
   taken where D first reaches 90 % of its largest value; the compass-bias random walk that
-  reaches that disagreement in τ_d is q = √((D(τ_d) − 2σ_c² − N²τ_d)/τ_d) [rad/√s]
-  (``parameter_random_walk['b_compass']``, the coloured compass disturbance of issue 9). The
+  reaches that disagreement in τ_d is q = √((D(τ_d) − 2σ_c² − N²τ_d)/τ_d) [rad/√s]. A magnetic
+  deflection is bounded, so b_compass is a first-order Gauss–Markov process
+  (``parameter_correlation_time_s['b_compass']``; the coloured compass disturbance of issue 9)
+  whose structure function 2σ_d²(1 − e^(−τ/T)) reaches 90 % of its plateau at τ_d:
+  T = τ_d / ln 10, σ_d² = (D(τ_d) − 2σ_c² − N²τ_d)/(2·0.9), driving density
+  q_GM = σ_d·√(2/T) (``parameter_random_walk['b_compass']``); on a log too short to show the
+  plateau, τ_d is the longest lag and the process reverts over about that time. The
   prior of b_compass: mean −median d over the first ``compass_bias_window_s`` (mounting,
   declination and the frame's heading offset), std the robust spread of d, at least
   ``compass_bias_std_min_rad``.
@@ -235,12 +241,14 @@ def robust_white_std(x: np.ndarray) -> float:
 
 
 def allan_random_walks(
-    segments: list[np.ndarray], period_s: float, tau_max_s: float
+    segments: list[np.ndarray], period_s: float, tau_max_s: float, detect: bool = True
 ) -> tuple[float, float, float]:
     """(N [unit·√s], K [unit/√s], longest τ [s]) of stationary rate segments (n,).
 
-    K is read from the Allan variance at the longest τ less the white part N²/τ (0 when white
-    noise explains it all).
+    K is read from the Allan variance at the longest τ less the white part N²/τ, where that
+    excess exceeds two standard deviations of the estimate (else 0: white noise and scatter
+    explain it). ``detect=False`` keeps any excess (a conservative upper figure: the
+    accelerometer's, whose bias prior must cover its drift between stationary segments).
 
     Each segment's overlapping Allan variance is weighted by its number of terms (n + 1 − 2m)
     at every cluster size m it allows (module doc for N and K)."""
@@ -266,7 +274,24 @@ def allan_random_walks(
     adev = np.sqrt(total[ok] / weight[ok])
     short = taus <= max(tau_max_s, taus[0])
     n = float(np.exp(np.mean(np.log(np.maximum(adev[short] * np.sqrt(taus[short]), 1e-300)))))
-    excess = max(adev[-1] ** 2 - n**2 / taus[-1], 0.0)
+    # the excess counts only where it is beyond the estimate's own scatter (a detection test):
+    # two standard deviations of the Allan variance, √(2/edf) of it, with the equivalent degrees
+    # of freedom of white rate noise edf ≈ 3(n − 1)/(2m) − 2(n − 2)/n summed over the segments
+    # (Howe, Allan & Barnes 1981, Proc. 35th Freq. Control Symp.; IEEE Std 952 Annex C) — with a
+    # minute of standstill an untested excess read a bias random walk 20× the truth from
+    # scatter alone
+    m = int(sizes[ok][-1])
+    edf = sum(
+        max(3.0 * (n_i - 1) / (2.0 * m) - 2.0 * (n_i - 2) / n_i, 0.0)
+        for n_i in lengths
+        if 2 * m <= n_i
+    )
+    avar = adev[-1] ** 2
+    scatter = 2.0 * avar * np.sqrt(2.0 / edf) if edf > 0 else avar
+    excess = avar - n**2 / taus[-1]
+    if detect and excess <= scatter:
+        excess = 0.0
+    excess = max(excess, 0.0)
     k = float(np.sqrt(3.0 * excess / taus[-1]))
     return n, k, float(taus[-1])
 
@@ -320,6 +345,7 @@ def identify_tuning(
     noise: dict[str, NoiseSpec] = {}
     priors: dict[str, ParameterPrior] = {}
     walk: dict[str, float] = {}
+    correlation: dict[str, float] = {}
     b_nominal = float(log.nominal_track_width_m)
     duration = max(float(st.t[-1] - st.t[0]) for st in log.streams.values() if st.t.size > 1)
 
@@ -354,10 +380,15 @@ def identify_tuning(
                 gyro_n / np.sqrt(figures["stationary_s"] * max(duration, 1.0)),
             )
             samples = np.concatenate(pieces)
-            gyro_bias = float(np.mean(samples))
+            # the prior is the bias at the log's start: the first stationary segment's mean (a
+            # later, longer one has drifted by then — 1.2 σ off on parking_lot_tour; the filter
+            # meets that segment itself, as a standstill update), its std from that segment's
+            # length and the random walk since the start
+            first = pieces[0]
             first_t = intervals[0][0] if intervals else 0.0
+            gyro_bias = float(np.mean(first))
             bias_std = float(
-                np.sqrt(gyro_n**2 / figures["stationary_s"] + gyro_k**2 * abs(first_t - gyro.t[0]))
+                np.sqrt(gyro_n**2 / (first.size * period) + gyro_k**2 * abs(first_t - gyro.t[0]))
             )
             notes["gyro_arw_rad_per_sqrt_s"] = (
                 f"Allan deviation of {samples.size} stationary samples, τ ≤ {s.allan_tau_max_s:g} s"
@@ -366,7 +397,7 @@ def identify_tuning(
                 f"largest of: Allan excess over white noise at τ = {tau:.3g} s, bias steps between"
                 " stationary segments, and the bias estimate's own uncertainty over the log"
             )
-            notes["gyro_bias_rad_per_s"] = "mean of the stationary samples"
+            notes["gyro_bias_rad_per_s"] = "mean of the first stationary segment"
         else:
             moving = np.asarray(gyro.values[0, :, 0], dtype=float)
             gyro_n = max(
@@ -398,7 +429,7 @@ def identify_tuning(
         for axis in range(2):
             axis_pieces = [p[:, axis] for p in pieces]
             if axis_pieces and sum(p.size for p in axis_pieces) >= 20:
-                n, k, _ = allan_random_walks(axis_pieces, period, s.allan_tau_max_s)
+                n, k, _ = allan_random_walks(axis_pieces, period, s.allan_tau_max_s, detect=False)
                 k = max(k, n / np.sqrt(figures["stationary_s"] * max(duration, 1.0)))
                 biases.append(float(np.mean(np.concatenate(axis_pieces))))
                 bias_stds.append(float(np.sqrt(n**2 / figures["stationary_s"] + k**2 * duration)))
@@ -528,7 +559,14 @@ def identify_tuning(
             notes["compass_std_rad"] = "no gyro: robust second differences of the heading"
         noise["compass"] = _white_spec(period, [sigma_c], [q])
         priors["b_compass"] = ParameterPrior(-mean_d, max(spread, s.compass_bias_std_min_rad))
-        if q > 0:
+        if q > 0 and np.isfinite(tau_d) and tau_d > 0:
+            correlation_s, q = _gauss_markov_from_plateau(q, tau_d)
+            walk["b_compass"] = q
+            correlation["b_compass"] = correlation_s
+            notes["compass_bias_walk_rad_per_sqrt_s"] += (
+                f"; Gauss–Markov, correlation time {correlation_s:.3g} s"
+            )
+        elif q > 0:
             walk["b_compass"] = float(q)
         figures.update(
             compass_std_rad=sigma_c,
@@ -537,8 +575,22 @@ def identify_tuning(
             compass_offset_rad=mean_d,
         )
 
-    tuning = Tuning(name=name, noise=noise, priors=priors, parameter_random_walk=walk)
+    tuning = Tuning(
+        name=name,
+        noise=noise,
+        priors=priors,
+        parameter_random_walk=walk,
+        parameter_correlation_time_s=correlation,
+    )
     return Identification(tuning=tuning, figures=figures, notes=notes)
+
+
+def _gauss_markov_from_plateau(q_walk: float, tau_d: float) -> tuple[float, float]:
+    """(T [s], q_GM [unit/√s]) of the Gauss–Markov process whose structure function reaches 90 %
+    of its plateau at ``tau_d`` with the excess q_walk²·τ_d there (module doc, compass)."""
+    correlation_s = tau_d / np.log(10.0)
+    variance = q_walk**2 * tau_d / (2.0 * 0.9)
+    return float(correlation_s), float(np.sqrt(variance * 2.0 / correlation_s))
 
 
 def _white_spec(period: float, std: list[float], walk: list[float]) -> NoiseSpec:

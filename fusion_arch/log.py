@@ -265,10 +265,12 @@ class Truth:
 
 @dataclass(frozen=True)
 class Reference:
-    """A reference track of a real log (K-independent: one track for every run).
+    """A reference track: of a real log (one track for every run) or of a simulation's own
+    reference sensor (one track per run, e.g. simulated GPS fixes).
 
     * ``t`` (R,) [s] on the log's clock, strictly increasing;
-    * ``position`` (R, 2) [m]: x, y (east, north for GPS) in the reference's frame;
+    * ``position`` (R, 2) [m]: x, y (east, north for GPS) in the reference's frame; or (K, R, 2),
+      one track per run on the common stamps ``t``, NaN where a run has no fix (dropout);
     * ``heading`` (R,) [rad] or None: yaw, CCW from the frame's x axis (None for GPS);
     * ``position_covariance`` (R, 2, 2) [m²] or None: covariance of each position, NaN where a
       sample states none (e.g. ``sensor_msgs/NavSatFix`` with ``COVARIANCE_TYPE_UNKNOWN``);
@@ -282,11 +284,37 @@ class Reference:
     position_covariance: np.ndarray | None = None
     frame: str = "external"
 
+    @property
+    def per_run(self) -> bool:
+        """True when ``position`` holds one track per run (K, R, 2)."""
+        return np.ndim(self.position) == 3
+
+    def for_run(self, run: int) -> Reference:
+        """Run ``run``'s track as a single (R', 2) reference: itself when shared by every run,
+        else that run's fixes without its dropouts."""
+        if not self.per_run:
+            return self
+        position = np.asarray(self.position[run])
+        keep = np.all(np.isfinite(position), axis=1)
+        return replace(
+            self,
+            t=self.t[keep],
+            position=position[keep],
+            heading=None if self.heading is None else self.heading[keep],
+            position_covariance=(
+                None if self.position_covariance is None else self.position_covariance[keep]
+            ),
+        )
+
+    def select_runs(self, runs: np.ndarray) -> Reference:
+        return replace(self, position=self.position[runs]) if self.per_run else self
+
     def validate(self) -> None:
         _check_timestamps("reference", np.asarray(self.t))
         n = self.t.shape[0]
-        if np.shape(self.position) != (n, 2):
-            _fail(f"reference.position: expected shape ({n}, 2), got {np.shape(self.position)}")
+        shape = np.shape(self.position)
+        if shape != (n, 2) and not (len(shape) == 3 and shape[1:] == (n, 2)):
+            _fail(f"reference.position: expected shape ({n}, 2) or (K, {n}, 2), got {shape}")
         if self.heading is not None and np.shape(self.heading) != self.t.shape:
             _fail(f"reference.heading: expected shape {self.t.shape}, got {np.shape(self.heading)}")
         if self.position_covariance is not None and np.shape(self.position_covariance) != (n, 2, 2):
@@ -356,6 +384,11 @@ class SensorLog:
                     )
         if self.reference is not None:
             self.reference.validate()
+            if self.reference.per_run and np.shape(self.reference.position)[0] != self.runs:
+                _fail(
+                    f"reference.position holds {np.shape(self.reference.position)[0]} tracks"
+                    f" for {self.runs} runs"
+                )
 
     @property
     def runs(self) -> int:
@@ -383,6 +416,7 @@ class SensorLog:
             self,
             streams={n: s.select_runs(idx) for n, s in self.streams.items()},
             truth=None if self.truth is None else self.truth.select_runs(idx),
+            reference=None if self.reference is None else self.reference.select_runs(idx),
             meta={
                 **self.meta,
                 "run_indices": [

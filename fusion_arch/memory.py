@@ -144,6 +144,8 @@ class ChunkPlanner:
     modelled_bytes_per_run: int
     baseline_bytes: int
     measured_bytes_per_run: float = 0.0
+    #: the most runs a chunk may hold whatever the memory allows (None: no limit)
+    max_runs_per_chunk: int | None = None
     chunk_sizes: list[int] = field(default_factory=list)
     peaks: list[int] = field(default_factory=list)
 
@@ -158,7 +160,8 @@ class ChunkPlanner:
         else:
             per_run = float(self.modelled_bytes_per_run)
         per_run = max(per_run, 1.0)
-        return max(1, math.floor(self.available_bytes / per_run))
+        fits = max(1, math.floor(self.available_bytes / per_run))
+        return fits if self.max_runs_per_chunk is None else min(fits, self.max_runs_per_chunk)
 
     def fits_in_one_chunk(self) -> bool:
         return self.runs_per_chunk() >= len(self.runs)

@@ -75,6 +75,8 @@ class _Accumulator:
     rate_hz: float
     tum_dir: Path | None
     align: str = "auto"
+    #: a simulation scored against its truth ("truth") or its reference sensor ("reference")
+    against: str = "truth"
     alignment: dict[str, Any] = field(default_factory=dict)
     reference_series: dict[str, np.ndarray] | None = None
     tables: list[pd.DataFrame] = field(default_factory=list)
@@ -109,7 +111,7 @@ def _process_chunk(
     acc.scheme_cpu_s += time.process_time() - cpu0
     acc.scheme_wall_s += time.perf_counter() - wall0
     started = time.perf_counter()
-    if log.truth is not None:
+    if log.truth is not None and acc.against == "truth":
         metrics = compute_metrics(log, estimate)
         acc.alignment = {
             "requested": acc.align,
@@ -120,7 +122,8 @@ def _process_chunk(
         scores = score_against_reference(log, estimate, acc.align)
         metrics = scores.table
         acc.alignment = scores.meta()
-        acc.reference_series = reference_series(log, estimate, scores)
+        if log.truth is None:  # a simulation keeps its truth series for the report
+            acc.reference_series = reference_series(log, estimate, scores)
     for stream in STREAM_COLUMNS:
         metrics[f"implausible_{stream}"] = removed[stream]
     if acc.chunks == 0:
@@ -227,16 +230,34 @@ def compare_simulated(
     plausibility: PlausibilityCheck,
     tum_dir: Path | None = None,
     progress: Callable[[str], None] = log_.info,
+    against: str = "truth",
+    align: str = "auto",
+    scheme_for_run: Callable[[SensorLog], Scheme] | None = None,
 ) -> JobOutput:
     """Simulate and estimate runs ``first_run`` … ``first_run + runs − 1`` in chunks that fit
-    ``budget_bytes``."""
+    ``budget_bytes``; scored against the truth, or (``against="reference"``) against the grade's
+    simulated reference sensor like a recorded log's GPS, aligned as ``align`` says.
+    ``scheme_for_run``: a scheme per run, built from that run's own log (``tuning=identified``:
+    every run is identified from itself, as each recorded log is); runs then go one at a time."""
     started = time.perf_counter()
     truth = scenario.generate_truth()
     indices = list(range(first_run, first_run + runs))
     plan = plan_runs(truth, sensors, float(keys["filter_rate_hz"]), indices, budget_bytes)
     baseline = current_rss_bytes() or 0
-    planner = ChunkPlanner(plan.runs, budget_bytes, plan.modelled_bytes_per_run, baseline)
-    acc = _Accumulator(keys=keys, rate_hz=float(keys["filter_rate_hz"]), tum_dir=tum_dir)
+    planner = ChunkPlanner(
+        plan.runs,
+        budget_bytes,
+        plan.modelled_bytes_per_run,
+        baseline,
+        max_runs_per_chunk=None if scheme_for_run is None else 1,
+    )
+    acc = _Accumulator(
+        keys=keys,
+        rate_hz=float(keys["filter_rate_hz"]),
+        tum_dir=tum_dir,
+        align=align,
+        against=against,
+    )
     simulate_s = time.perf_counter() - started
     chunked = not planner.fits_in_one_chunk()
     for chunk in planner.chunks():
@@ -248,7 +269,8 @@ def compare_simulated(
         t0 = time.perf_counter()
         log = simulate(scenario, sensors, runs=chunk, seed=seed, truth=truth)
         simulate_s += time.perf_counter() - t0
-        _process_chunk(acc, log, scheme, faults, plausibility)
+        own = scheme if scheme_for_run is None else scheme_for_run(log)
+        _process_chunk(acc, log, own, faults, plausibility)
         del log
         if chunked:
             acc.last = None  # free the chunk before the next one

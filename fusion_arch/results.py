@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from fusion_arch.estimate import Estimate
-from fusion_arch.log import SensorLog
+from fusion_arch.log import Reference, SensorLog
 from fusion_arch.metrics.association import associate
 from fusion_arch.truth_sampling import pose_at
 
@@ -194,7 +194,9 @@ def export_tum(
       is ``evo_ape``'s default), and ``run_<r>_estimate_at_reference.tum``, the estimate
       interpolated at the reference stamps inside its span — the pairs ``ate_rmse_m`` is computed
       on, so ``evo_ape tum reference.tum run_0000_estimate_at_reference.tum --align`` reproduces
-      it for ``metrics.align=se2`` (``--align_origin`` for ``first_pose``, neither for ``none``).
+      it for ``metrics.align=se2`` (``--align_origin`` for ``first_pose``, neither for ``none``);
+      a simulation's per-run reference (simulated GPS) is written per run as
+      ``run_<r>_reference.tum`` instead of one ``reference.tum``.
 
     A log with neither truth nor a reference (a bag recorded without ground truth) gets the
     estimates alone. Times are the log's (seconds from its start).
@@ -205,22 +207,30 @@ def export_tum(
     files: list[tuple[str, np.ndarray, np.ndarray]] = []
     truth = pose_at(log.truth, estimate.t) if log.truth is not None else None
     reference = log.reference
-    if reference is not None:
-        heading = reference.heading if reference.heading is not None else np.zeros(reference.t.size)
-        files.append(("reference.tum", reference.t, np.column_stack([reference.position, heading])))
+    if reference is not None and not reference.per_run:
+        files.append(("reference.tum", *_reference_poses(reference)))
     for r in range(count):
         run = indices[r]
         files.append((f"run_{run:04d}_estimate.tum", estimate.t, estimate.pose[r]))
         if truth is not None:
             files.append((f"run_{run:04d}_truth.tum", estimate.t, truth))
         if reference is not None:
-            pairs = associate(reference, estimate.t, estimate.pose[r])
+            track = reference.for_run(r)
+            if reference.per_run:
+                files.append((f"run_{run:04d}_reference.tum", *_reference_poses(track)))
+            pairs = associate(track, estimate.t, estimate.pose[r])
             files.append((f"run_{run:04d}_estimate_at_reference.tum", pairs.t, pairs.estimate_pose))
     written = []
     for name, t, poses in files:
         text = tum_lines(t, poses)
         written.append(atomic_write(folder / name, lambda p, text=text: p.write_text(text)))
     return written
+
+
+def _reference_poses(reference: Reference) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps and planar poses of a single reference track (heading 0 where it has none)."""
+    heading = reference.heading if reference.heading is not None else np.zeros(reference.t.size)
+    return reference.t, np.column_stack([reference.position, heading])
 
 
 def tum_lines(t: np.ndarray, poses: np.ndarray) -> str:

@@ -2,7 +2,9 @@
 
 scenario → truth (common to all runs) → sensor models (per-run parameters, noise, dropouts on one
 shared timetable) → SensorLog. Run r draws only from ``component_rng(seed, r, <sensor>)``, so a
-K-run call and K single-run calls with ``runs=[r]`` give bit-identical samples.
+K-run call and K single-run calls with ``runs=[r]`` give bit-identical samples. A grade with a
+``reference`` sensor (simulated GPS) also yields the log's per-run reference track, in an external
+frame (scored like a recorded log's GPS, SE(2)-aligned), with its total std as covariance.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fusion_arch.log import SensorLog, Truth
+from fusion_arch.log import Reference, SensorLog, Truth
 from fusion_arch.scenarios.base import Scenario
 from fusion_arch.sensors.base import SensorSuite
 
@@ -53,8 +55,20 @@ def simulate(
         run_indices=indices,
         outages=scenario.sensor_outages,
     )
+    fixes = sensors.simulate_reference(truth, seed, indices)
+    reference = None
+    if fixes is not None:
+        std = float(np.hypot(sensors.reference.noise_std_m, sensors.reference.bias_std_m))
+        reference = Reference(
+            t=fixes.t,
+            position=fixes.values,
+            position_covariance=np.broadcast_to(std**2 * np.eye(2), (fixes.t.size, 2, 2)).copy(),
+            source=f"simulated {type(sensors.reference).__name__} ({sensors.name})",
+            frame="external",
+        )
     return SensorLog(
         streams=streams,
+        reference=reference,
         initial_pose=np.asarray(scenario.initial_pose, dtype=np.float64),
         nominal_track_width_m=float(scenario.nominal_track_width_m),
         truth=truth.with_parameters(parameters, tracks),

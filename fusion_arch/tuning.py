@@ -44,7 +44,15 @@ class Tuning:
     * ``noise``: stream name → :class:`~fusion_arch.sensors.base.NoiseSpec`, the noise figures
       assumed for that stream (per-sample std, white part, count length, bias drift);
     * ``priors``: parameter name → :class:`ParameterPrior` (mean, std) for the parameters whose
-      sensors the robot has; ``parameter_random_walk``: name → [unit/√s] (bias instabilities).
+      sensors the robot has; ``parameter_random_walk``: name → [unit/√s] (bias instabilities);
+    * ``parameter_correlation_time_s``: name → T [s] for parameters that are first-order
+      Gauss–Markov processes about their prior mean instead of random walks (Maybeck 1979,
+      *Stochastic Models, Estimation and Control* vol. 1, §4.11): over a step Δ the estimate
+      reverts, b̂ ← μ + (b̂ − μ)·e^(−Δ/T), and its variance follows
+      P ← e^(−2Δ/T)·P + q²·T/2·(1 − e^(−2Δ/T)), q the parameter's ``parameter_random_walk``
+      (stationary std q·√(T/2)). The slow magnetic deflection of a compass near parked vehicles
+      is such a process (issue 9); a constant mounting offset needs no state of its own, for
+      against an absolute heading from the compass alone it is unobservable anyway.
 
     The properties below are the figures the core models read, with the noise floors applied:
     ``encoder_speed_std`` [m/s] one wheel's mean speed per sample (white noise and tick-count
@@ -58,13 +66,27 @@ class Tuning:
     noise: Mapping[str, NoiseSpec] = field(default_factory=dict)
     priors: Mapping[str, ParameterPrior] = field(default_factory=dict)
     parameter_random_walk: Mapping[str, float] = field(default_factory=dict)
+    parameter_correlation_time_s: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        unknown = (set(self.priors) | set(self.parameter_random_walk)) - set(PARAMETER_NAMES)
+        unknown = (
+            set(self.priors)
+            | set(self.parameter_random_walk)
+            | set(self.parameter_correlation_time_s)
+        ) - set(PARAMETER_NAMES)
         if unknown:
             raise ValueError(
                 f"tuning {self.name!r}: unknown parameters {sorted(unknown)};"
                 f" allowed: {', '.join(PARAMETER_NAMES)}"
+            )
+        bad = [
+            n
+            for n, t in self.parameter_correlation_time_s.items()
+            if not (np.isfinite(float(t)) and float(t) > 0)
+        ]
+        if bad:
+            raise ValueError(
+                f"tuning {self.name!r}: parameter_correlation_time_s of {bad} must be > 0 s"
             )
 
     # ------------------------------------------------------------------ noise figures
@@ -112,8 +134,23 @@ class Tuning:
         return np.array([self.priors[n].std if n in self.priors else 0.0 for n in PARAMETER_NAMES])
 
     def random_walk(self) -> np.ndarray:
-        """(10,) random-walk densities [unit/√s] in PARAMETER_NAMES order."""
-        return np.array([float(self.parameter_random_walk.get(n, 0.0)) for n in PARAMETER_NAMES])
+        """(10,) random-walk densities [unit/√s] in PARAMETER_NAMES order; 0 for the Gauss–Markov
+        parameters (:meth:`gauss_markov` drives those)."""
+        return np.array(
+            [
+                0.0
+                if n in self.parameter_correlation_time_s
+                else float(self.parameter_random_walk.get(n, 0.0))
+                for n in PARAMETER_NAMES
+            ]
+        )
+
+    def gauss_markov(self) -> dict[str, tuple[float, float]]:
+        """Parameter name → (q [unit/√s], T [s]) of the Gauss–Markov parameters."""
+        return {
+            n: (float(self.parameter_random_walk.get(n, 0.0)), float(t))
+            for n, t in self.parameter_correlation_time_s.items()
+        }
 
     def scaled(self, noise_factor: float) -> Tuning:
         """The same tuning with every white-noise level multiplied by ``noise_factor``."""
@@ -171,7 +208,8 @@ class TuningChoice:
     * ``matched``: the sensor grade's own figures (:func:`matched_tuning`), every white-noise level
       times ``noise_factor`` (1: exactly the matched tuning; ⅓ and 3: the mis-tuning study);
     * ``identified``: estimated from the recorded log itself (:mod:`fusion_arch.identification`,
-      ``identification`` holds its settings), times ``noise_factor``;
+      ``identification`` holds its settings), times ``noise_factor``; on a simulation from run
+      0's streams without truth or reference (``fusion_arch.experiment``);
     * ``file``: read from a tuning YAML (``path``; written by ``task=identify``), times
       ``noise_factor``.
     """
@@ -255,6 +293,9 @@ def tuning_document(tuning: Tuning, provenance: Mapping[str, Any] | None = None)
             name: {"mean": float(p.mean), "std": float(p.std)} for name, p in tuning.priors.items()
         },
         "parameter_random_walk": {k: float(v) for k, v in tuning.parameter_random_walk.items()},
+        "parameter_correlation_time_s": {
+            k: float(v) for k, v in tuning.parameter_correlation_time_s.items()
+        },
     }
     if provenance:
         document["identification"] = dict(provenance)
@@ -318,11 +359,19 @@ def tuning_from_document(document: Any, source: str = "tuning") -> Tuning:
     bad = [k for k, v in walk_doc.items() if not (np.isfinite(v) and v >= 0)]
     if bad:
         raise ValueError(f"{source}: parameter_random_walk {bad} must be finite and ≥ 0")
+    correlation_doc = document.get("parameter_correlation_time_s") or {}
+    if not isinstance(correlation_doc, Mapping):
+        raise ValueError(f"{source}: parameter_correlation_time_s must be a mapping")
+    try:
+        correlation = {str(k): float(v) for k, v in correlation_doc.items()}
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: parameter_correlation_time_s: numbers expected") from exc
     return Tuning(
         name=str(document.get("name", "file")),
         noise=noise,
         priors=priors,
         parameter_random_walk=walk_doc,
+        parameter_correlation_time_s=correlation,
     )
 
 
@@ -333,7 +382,9 @@ TUNING_HEADER = """\
 # is an encoder tick (0: white noise only); bias_random_walk [unit/s/sqrt(s)];
 # priors: mean/std of the calibration parameters in correction form corrected = (1 + s)*raw + b
 # (s dimensionless, b in the stream's unit; s_track: true track = (1 + s_track) * nominal);
-# parameter_random_walk [unit/sqrt(s)]. The identification section records how each figure was
+# parameter_random_walk [unit/sqrt(s)]; parameter_correlation_time_s [s]: those parameters are
+# Gauss-Markov about their prior mean (q = their random walk, stationary std q*sqrt(T/2)), e.g. the
+# slow compass deflection of b_compass. The identification section records how each figure was
 # obtained and is not read back.
 """
 

@@ -217,3 +217,45 @@ def test_a_diverged_run_is_flagged_and_the_job_warns(tmp_path: Path, caplog) -> 
     healthy = run(_compose(["mc.runs=2", f"output.dir={tmp_path / 'corridor'}"]))["results"]
     assert not healthy["diverged"].any()
     assert not [r for r in caplog.records if r.levelname == "WARNING"]
+
+
+def test_a_simulation_scored_against_its_simulated_gps(tmp_path: Path) -> None:
+    """metrics.against=reference: each run against its own GPS track, SE(2)-aligned as a recorded
+    log's GPS is; truth-only metrics are NaN, and the scheme's estimate is the same either way."""
+    base = [
+        "scenario=umbmark_ccw",
+        "sensors=ugv_wheel_controller_ahrs",
+        "gating=chi2",
+        "scheme=odometry_gyro",
+        "mc.runs=2",
+    ]
+    gps = run(_compose([*base, "metrics.against=reference", f"output.dir={tmp_path / 'gps'}"]))
+    truth = run(_compose([*base, f"output.dir={tmp_path / 'truth'}"]))
+    assert gps["alignment"]["method"] == "se2"
+    np.testing.assert_array_equal(gps["estimate"].pose, truth["estimate"].pose)
+    table = gps["results"]
+    assert np.all(np.isfinite(table["ate_rmse_m"])) and table["nees_pose_mean"].isna().all()
+    assert not np.allclose(table["ate_rmse_m"], truth["results"]["ate_rmse_m"])
+    meta = __import__("json").loads((tmp_path / "gps" / "meta.json").read_text())
+    assert meta["alignment"]["method"] == "se2"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["metrics.against=reference"], "sensors=mems_2012 has none"),
+        (["metrics.against=gps"], "metrics.against must be one of truth, reference"),
+    ],
+)
+def test_scoring_against_a_reference_the_grade_lacks_is_refused(
+    args: list[str], message: str
+) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "fusion_arch", *args, "mc.runs=1", "output.dir=null"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr

@@ -10,9 +10,10 @@ import pytest
 from cli_support import fusion_arch
 from hydra import compose, initialize_config_module
 
-from fusion_arch.errors import ConfigError
 from fusion_arch.experiment import instantiate_components, run
+from fusion_arch.identification import identify_tuning
 from fusion_arch.paths import CONFIG_MODULE
+from fusion_arch.simulation import simulate
 from fusion_arch.tuning import (
     Tuning,
     TuningChoice,
@@ -98,9 +99,27 @@ def test_scaled_tunings_scale_every_white_noise_level(option: str, factor: float
     assert np.array_equal(tuning.random_walk(), matched.random_walk())
 
 
-def test_identified_needs_a_recorded_log() -> None:
-    with pytest.raises(ConfigError, match="tuning=identified"):
-        instantiate_components(_compose(["tuning=identified"]))
+def test_identified_on_a_simulation_identifies_every_run_from_itself() -> None:
+    """As each recorded log is identified from itself: a run's streams, no truth, no reference.
+    The components' tuning is run 0's; a 2-run job equals its two 1-run splits (each run then
+    identified alone), and identifying matters (it is not the matched tuning)."""
+    overrides = ["tuning=identified", "scenario=umbmark_ccw", "sensors=mems_2012_white_encoders"]
+    components = instantiate_components(_compose([*overrides, "mc.runs=2"]))
+    seed = int(_compose(overrides).mc.seed)
+    log = simulate(components.scenario, components.sensors, runs=[0], seed=seed)
+    expected = identify_tuning(log.without_truth(), components.tuning_choice.settings()).tuning
+    assert tuning_document(components.scheme.tuning) == tuning_document(expected)
+    assert tuning_document(expected) != tuning_document(matched_tuning(components.sensors))
+    job = [*overrides, "scheme=indirect_feedback", "output.dir=null"]
+    both = run(_compose([*job, "mc.runs=2"]))["results"]
+    for r in (0, 1):
+        alone = run(_compose([*job, "mc.runs=1", f"mc.first_run={r}"]))["results"]
+        np.testing.assert_allclose(
+            both.loc[both["run"] == r, "final_err_m"].to_numpy(),
+            alone["final_err_m"].to_numpy(),
+            rtol=0,
+            atol=1e-9,
+        )
 
 
 def test_identified_tuning_comes_from_the_log(real_datasets: Path) -> None:
@@ -193,7 +212,10 @@ def test_identify_task_writes_a_tuning_that_file_reads_back(
     [
         (["tuning=file"], "tuning.path is required"),
         (["tuning=file", "tuning.path=/nonexistent/t.yaml"], "cannot read"),
-        (["tuning=identified"], "tuning=identified"),
+        (
+            ["tuning=identified", "tuning.identification.min_stationary_s=-1"],
+            "min_stationary_s must be a positive number",
+        ),
         (["task=identify"], "task=identify"),
         (["tuning=matched", "tuning.noise_factor=-2"], "noise_factor"),
     ],

@@ -10,3 +10,5 @@ residual_heading_std_deg: 0.5   # heading disturbance left in accepted readings 
 # A compass whose heading stops following the magnetometer's field direction (stuck, jumped)
 # by more than this is rejected, though the field strength looks healthy (fusion_arch/gating.py).
 stuck_compass_tolerance_deg: 10.0
+# a log without a magnetometer (an AHRS heading only): the innovation chi2 test at this probability
+without_magnetometer_chi2_probability: 0.99

@@ -2,7 +2,9 @@
 # gyro / accelerometer bias and random walks from stationary segments (Allan deviation, IEEE Std
 # 952), encoder speed noise (white and gyro-consistent), effective track width from the gyro /
 # encoder yaw-rate ratio, compass noise and its disturbance random walk from its disagreement with
-# the integrated gyro. Uses only the log's sensors, never its truth or reference. Needs a dataset.
+# the integrated gyro. Uses only the log's sensors, never its truth or reference. On a simulation:
+# run 0's streams without truth or reference (as a user identifies their own log), one tuning for
+# every run.
 # To inspect or edit the figures: fusion-arch task=identify dataset=… output.tuning=F.yaml, then
 # tuning=file tuning.path=F.yaml.
 _target_: fusion_arch.tuning.TuningChoice

@@ -200,11 +200,11 @@ def score_against_reference(
     )
     if reference is None:
         return scores
-    end_distance = end_direction_distance_m(reference)
     for r in range(estimate.runs):
         if not finite[r]:
             continue
-        pairs = associate(reference, estimate.t, estimate.pose[r])
+        track = reference.for_run(r)
+        pairs = associate(track, estimate.t, estimate.pose[r])
         try:
             alignment = align_to_reference(
                 method, pairs.estimate_pose, pairs.reference_position, pairs.reference_heading
@@ -214,7 +214,8 @@ def score_against_reference(
             continue
         scores.alignments[r] = alignment
         scores.associations[r] = pairs
-        for name, value in _score_run(pairs, alignment, reference, end_distance).items():
+        end_distance = end_direction_distance_m(track)
+        for name, value in _score_run(pairs, alignment, track, end_distance).items():
             table.loc[r, name] = value
     return scores
 

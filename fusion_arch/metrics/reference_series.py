@@ -68,7 +68,7 @@ def _aligned_errors(
 ) -> dict[str, np.ndarray]:
     """Dead reckoning ``pose`` (T, 3) aligned by ``method`` on its own pairs, the pair times and
     its errors; NaN (and no pairs) if the alignment is impossible."""
-    pairs = associate(log.reference, est_t, pose)
+    pairs = associate(log.reference.for_run(0), est_t, pose)
     try:
         alignment = align_to_reference(
             method, pairs.estimate_pose, pairs.reference_position, pairs.reference_heading
@@ -92,9 +92,9 @@ def reference_series(
 ) -> dict[str, np.ndarray] | None:
     """The arrays of ``series.npz`` (keys :data:`REFERENCE_SERIES_KEYS`), or None without a
     reference."""
-    reference = log.reference
-    if reference is None:
+    if log.reference is None:
         return None
+    reference = log.reference.for_run(0)
     if estimate.runs != log.runs:
         raise ValueError(f"estimate has {estimate.runs} runs but the log has K={log.runs}")
     est_t = np.asarray(estimate.t, dtype=np.float64)

@@ -83,6 +83,31 @@ class StateLayout:
         return name in self.names
 
 
+#: [m/s] per-sample speed noise assumed for a wheel that reads exactly zero on every step of a
+#: block: a robot standing still. A wheel controller reports exactly 0 for a motionless wheel
+#: (no count changes) whatever its noise while moving, so the white part of its noise does not
+#: apply; what is left is vibration of a robot at rest with its motors holding (≈ 0.1 mm/s,
+#: an assumption). Readings that are never exactly 0 (white noise while still) are unaffected.
+STANDSTILL_SPEED_STD_M_PER_S = 1e-4
+
+
+def wheels_still(block: Any) -> np.ndarray:
+    """(K,) bool: every available wheel reading of the block is exactly zero on every step (and
+    the block has one) — the robot stands still (the zero-velocity / zero-rate update of inertial
+    navigation, Groves 2013, *Principles of GNSS, Inertial, and Multisensor Integrated
+    Navigation Systems*, 2nd ed., §15.3)."""
+    available = block.encoder_available
+    zero = (block.encoder_left == 0.0) & (block.encoder_right == 0.0)
+    return np.all(zero | ~available, axis=1) & np.any(available, axis=1)
+
+
+def white_speed_variance(white_std: float, still: np.ndarray) -> np.ndarray:
+    """(K,) [m²/s²] the white per-sample wheel-speed variance, at the standstill figure where
+    the block stands still (:data:`STANDSTILL_SPEED_STD_M_PER_S`)."""
+    floor = min(float(white_std), STANDSTILL_SPEED_STD_M_PER_S)
+    return np.where(still, floor**2, float(white_std) ** 2)
+
+
 @dataclass(frozen=True)
 class MeasurementRows:
     """A group of scalar measurement rows of one update (see the module docstring).

@@ -20,7 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fusion_arch.models.base import MeasurementModel, MeasurementRows, StateLayout
+from fusion_arch.models.base import (
+    MeasurementModel,
+    MeasurementRows,
+    StateLayout,
+    wheels_still,
+    white_speed_variance,
+)
 from fusion_arch.models.count_phase import (
     END,
     N_PHASES,
@@ -288,11 +294,26 @@ class VelocityDifference(MeasurementModel):
     stream = "accelerometer"
     row_names = ("velocity_along", "velocity_across")
 
-    def __init__(self, encoder_speed_std: float, across_variance_ratio: float) -> None:
+    def __init__(
+        self,
+        encoder_speed_std: float,
+        across_variance_ratio: float,
+        encoder_white_std: float = 0.0,
+    ) -> None:
         if not across_variance_ratio > 0:
             raise ValueError("across_velocity_variance_ratio must be positive")
-        self.along_variance = 0.5 * encoder_speed_std**2
-        self.across_variance = self.along_variance * float(across_variance_ratio)
+        self.encoder_speed_std = float(encoder_speed_std)
+        self.encoder_white_std = min(float(encoder_white_std), self.encoder_speed_std)
+        self.across_variance_ratio = float(across_variance_ratio)
+
+    def variance(self, block: NavInputs) -> np.ndarray:
+        """(K, 2) [m²/s²] along and across noise variances; a block standing still keeps the
+        tick part and the standstill figure of the white part (``models.base.wheels_still``)."""
+        white = self.encoder_white_std
+        per_sample = self.encoder_speed_std**2 - white**2
+        per_sample = per_sample + white_speed_variance(white, wheels_still(block))
+        along = 0.5 * per_sample
+        return np.stack([along, along * self.across_variance_ratio], axis=1)
 
     def measure(self, context: ErrorStateContext) -> MeasurementRows:
         rows = velocity_difference(
@@ -303,8 +324,7 @@ class VelocityDifference(MeasurementModel):
             at=context.linearisation_point(),
         )
         rows = _along_across(rows, context.final_state[:, THETA])
-        variance = np.array([self.along_variance, self.across_variance])
-        return _rows(rows, np.broadcast_to(variance, rows.valid.shape), context)
+        return _rows(rows, self.variance(context.block), context)
 
 
 class YawRateDifference(MeasurementModel):
@@ -312,7 +332,9 @@ class YawRateDifference(MeasurementModel):
 
     z_ω and H as derived in ``nav.error_model`` (ii). Noise over ΔT = Σ Δt of the used steps:
     the gyro's N_g²/ΔT and 2σ_w²Δt/(b²ΔT) for white speed noise; the tick errors telescope to
-    the block's count phases (:mod:`.count_phase`), columns
+    the block's count phases (:mod:`.count_phase`); a block standing still (every wheel reading
+    exactly 0, ``models.base.wheels_still``) has the standstill figure in place of the white
+    speed noise — the zero-rate update that pins the gyro bias at rest; columns
     ∂z/∂(ε_s,L, ε_s,R, ε_e,L, ε_e,R) = (−(1+s_L), (1+s_R), (1+s_L), −(1+s_R))/(b ΔT) when the row
     spans the whole block; otherwise (a sensor missing on some step) they are treated as white,
     2·(ℓ²/6)/(b²ΔT²). The white gyro noise
@@ -347,7 +369,8 @@ class YawRateDifference(MeasurementModel):
         track = (1.0 + parameters[:, P.S_TRACK]) * nominal_track_width_m
         ticks = 2.0 * self.encoder_tick_m**2 / 6.0 / (track * span) ** 2
         ticks = np.where(phases_modelled, 0.0, ticks)
-        white = 2.0 * self.encoder_white_std**2 * float(np.mean(block.dt)) / (track**2 * span)
+        white_variance = white_speed_variance(self.encoder_white_std, wheels_still(block))
+        white = 2.0 * white_variance * float(np.mean(block.dt)) / (track**2 * span)
         return (self.gyro_noise_density**2 / span + ticks + white)[:, None]
 
     def measure(self, context: ErrorStateContext) -> MeasurementRows:

@@ -18,7 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fusion_arch.models.base import MeasurementModel, MeasurementRows, StateLayout
+from fusion_arch.models.base import (
+    MeasurementModel,
+    MeasurementRows,
+    StateLayout,
+    wheels_still,
+    white_speed_variance,
+)
 from fusion_arch.models.count_phase import END, N_PHASES, PHASE_NAMES, START
 from fusion_arch.nav import parameters as P
 from fusion_arch.nav.arc import arc_displacement, arc_displacement_jacobian
@@ -145,8 +151,9 @@ class WheelSpeedReadings(MeasurementModel):
     stream = "encoders"
     row_names = ("encoder_left", "encoder_right")
 
-    def __init__(self, encoder_speed_std: float) -> None:
+    def __init__(self, encoder_speed_std: float, encoder_white_std: float = 0.0) -> None:
         self.encoder_speed_std = float(encoder_speed_std)
+        self.encoder_white_std = min(float(encoder_white_std), self.encoder_speed_std)
 
     def measure(self, context: DirectContext) -> MeasurementRows:
         r = context.readings
@@ -171,7 +178,11 @@ class WheelSpeedReadings(MeasurementModel):
             jacobian[:, w, N_CORE + END.start + w] = -per_second
             h[:, w] = h[:, w] - per_second * (phases[:, END.start + w] - phases[:, START.start + w])
         observed = np.stack([r.encoder_left, r.encoder_right], axis=1)
-        variance = self.encoder_speed_std**2 * r.encoder_sample_factor
+        # standing still (every reading exactly 0): the white part at its standstill figure
+        white = self.encoder_white_std
+        per_sample = self.encoder_speed_std**2 - white**2
+        per_sample = per_sample + white_speed_variance(white, wheels_still(context.block))
+        variance = per_sample * r.encoder_sample_factor
         valid = np.repeat(r.encoder_available[:, None], 2, axis=1)
         return MeasurementRows.build(
             observed - h,

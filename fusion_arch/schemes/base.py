@@ -22,7 +22,10 @@ navigation steps, :func:`~fusion_arch.nav.preintegration.filter_blocks`):
 1. ``navigate`` — what runs at sensor rate outside the filter (the indirect schemes' navigation
    equations; nothing for the direct ones);
 2. ``predict`` — the transition model over the interval (kernel ``predict``); returns the
-   :class:`~fusion_arch.models.base.BlockContext` the measurement models read;
+   :class:`~fusion_arch.models.base.BlockContext` the measurement models read; before it, the
+   Gauss–Markov parameters of the tuning (``Tuning.parameter_correlation_time_s``, e.g. a
+   compass deflection) decay towards their prior mean over the interval — exact as a separate
+   step, for no other state's transition reads them;
 3. measure — every declared :class:`~fusion_arch.models.base.MeasurementModel` gives its rows;
 4. gate — the compass rows, by name (:mod:`fusion_arch.filters.gating`);
 5. update — one kernel update (sequential or joint, ``filter.sequential_update``);
@@ -196,7 +199,7 @@ class Scheme(abc.ABC):
             )
         if log.has("compass") and "compass" in self.streams:
             try:
-                self.gating.check_log(log)
+                self.gating.for_log(log).check_log(log)
             except GatingError as exc:
                 raise SchemeError(str(exc)) from exc
 
@@ -463,7 +466,8 @@ class FilteringScheme(Scheme):
     def _estimate(self, log: SensorLog) -> Estimate:
         inputs = preintegrate(log)
         belief = self.start(log, inputs)
-        decisions = CompassDecisions.start(self.gating, log)
+        gating = self.gating.for_log(log)
+        decisions = CompassDecisions.start(gating, log)
         blocks = filter_blocks(inputs, self.filter_settings.rate_hz)
         every = self.filter_settings.record_every
         output_times = self.output_times(inputs, blocks)
@@ -471,11 +475,14 @@ class FilteringScheme(Scheme):
         record = Record(inputs.runs, len(blocks), every)
         clock = _Clock()
         healthy = np.ones(inputs.runs, dtype=bool)
+        gauss_markov = self._gauss_markov_columns()
         for m, steps in enumerate(blocks):
             interval = Interval(m, steps, inputs.block(steps.start, steps.stop))
             with clock("navigation"):
                 navigation = self.navigate(belief, interval)
             with clock("filter"):
+                if gauss_markov:
+                    self._gauss_markov_step(belief, interval, gauss_markov)
                 context = self.predict(belief, interval, navigation)
                 rows = MeasurementRows.stack(
                     [mm.measure(context) for mm in self.measurement_models]
@@ -486,7 +493,7 @@ class FilteringScheme(Scheme):
                     belief.covariance,
                     decisions,
                     block_compass_index(inputs.compass_step, steps),
-                    self.gating,
+                    gating,
                 )
                 result = self._update(belief, rows)
                 belief.mean, belief.covariance = result.mean, result.covariance
@@ -527,6 +534,46 @@ class FilteringScheme(Scheme):
             flags={"covariance not finite": ~healthy},
         )
         return self.finish(belief, estimate)
+
+    def _gauss_markov_columns(self) -> list[tuple[int, int, float, float]]:
+        """(parameter index, state column, q, T) of the tuning's Gauss–Markov parameters the
+        state holds (as ``name`` in a total state, ``d<name>`` in an error state)."""
+        out = []
+        for name, (q, correlation_s) in self.tuning.gauss_markov().items():
+            for state_name in (name, f"d{name}"):
+                if self.layout.has(state_name):
+                    column = int(self.layout.indices((state_name,))[0])
+                    out.append((PARAMETER_NAMES.index(name), column, q, correlation_s))
+                    break
+        return out
+
+    def _gauss_markov_step(
+        self, belief: Belief, interval: Interval, columns: list[tuple[int, int, float, float]]
+    ) -> None:
+        """Decay of each Gauss–Markov parameter over the interval (Tuning docstring): the total
+        estimate reverts to the prior mean μ — in the state of a direct filter, in the nominal
+        parameters of an indirect one (whose error mean decays by the same factor) — and the
+        covariance's row and column scale by a = e^(−Δ/T), plus q²·T/2·(1 − a²) on the diagonal."""
+        duration = float(np.sum(interval.block.dt))
+        prior = self.tuning.prior_mean(1)[0]
+        mean, covariance = belief.mean.copy(), belief.covariance.copy()
+        nominal = belief.extra.get("parameters") if self.kind == "indirect" else None
+        for index, column, q, correlation_s in columns:
+            a = float(np.exp(-duration / correlation_s))
+            # q²·T/2·(1 − a²) with 1 − a² = −expm1(−2Δ/T): exact also for T ≫ Δ (→ q²·Δ)
+            added = q * q * correlation_s / 2.0 * -np.expm1(-2.0 * duration / correlation_s)
+            if nominal is None:
+                mean[:, column] = prior[index] + (mean[:, column] - prior[index]) * a
+            else:
+                mean[:, column] *= a
+                nominal = nominal.copy()
+                nominal[:, index] = prior[index] + (nominal[:, index] - prior[index]) * a
+            covariance[:, column, :] *= a
+            covariance[:, :, column] *= a
+            covariance[:, column, column] += added
+        belief.mean, belief.covariance = mean, covariance
+        if nominal is not None:
+            belief.extra["parameters"] = nominal
 
     def _update(self, belief: Belief, rows: MeasurementRows) -> UpdateResult:
         backend = self.filter_settings.backend

@@ -98,7 +98,7 @@ class DirectFilter(FilteringScheme):
             ]
         )
         self.core_models = (
-            WheelSpeedReadings(tuning.encoder_speed_std),
+            WheelSpeedReadings(tuning.encoder_speed_std, tuning.encoder_white_std),
             GyroReading(tuning.gyro_noise_density),
             AccelerometerReadings(tuning.accel_noise_density),
             CompassHeading(tuning.compass_std**2 + gating.residual_heading_variance),

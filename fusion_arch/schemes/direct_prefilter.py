@@ -288,6 +288,7 @@ class DirectPrefilter(FilteringScheme):
             gyro_ok, self.tuning.gyro_noise_density**2 * dt, (self.gyro_outage_rate * dt) ** 2
         )
         q[:, BG, BG] = walk[PARAMETER_INDEX["b_gyro"]] ** 2 * dt
+        q[:, BC, BC] = walk[PARAMETER_INDEX["b_compass"]] ** 2 * dt
         q[:, VI, VI] = np.where(
             accel_ok,
             self.tuning.accel_noise_density**2 * dt,

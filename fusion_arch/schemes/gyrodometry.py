@@ -7,6 +7,10 @@ heading increment comes from the gyro, otherwise from the encoders (whose short-
 drift-free). The gyro is used with its prior-mean scale and a bias taken, as Borenstein & Feng
 do, from the robot standing still: the mean raw rate over the first ``calibration_s`` seconds
 of steps whose encoders read zero speed. No filter: ``filter.rate_hz`` is ignored.
+
+``threshold_deg_per_s = 0`` is *odometry + gyro*: the heading integrates the gyro on every step
+it has, the encoders give the speed (conf/scheme/odometry_gyro.yaml) — what a ROS user gets from
+wheel odometry fused with an IMU's yaw rate, and issue 9's baseline on recorded logs.
 """
 
 from __future__ import annotations
@@ -46,8 +50,11 @@ class Gyrodometry(Scheme):
         calibration_s: float = 1.0,
     ) -> None:
         super().__init__(name, filter_settings, gating, tuning)
-        if not threshold_deg_per_s > 0 or calibration_s < 0:
-            raise ValueError("gyrodometry needs threshold_deg_per_s > 0 and calibration_s >= 0")
+        if not threshold_deg_per_s >= 0 or not calibration_s >= 0:
+            raise ValueError(
+                "gyrodometry needs threshold_deg_per_s >= 0 (0: always the gyro heading) and"
+                " calibration_s >= 0"
+            )
         self.threshold = float(np.radians(threshold_deg_per_s))
         self.calibration_s = float(calibration_s)
 
@@ -66,6 +73,8 @@ class Gyrodometry(Scheme):
         inc = step_increments(inputs, parameters, inputs.nominal_track_width_m)
         gyro_rate = inc.gyro_increment / inputs.dt[None, :]
         disagree = np.abs(gyro_rate - inc.encoder_rate) > self.threshold
+        if self.threshold == 0:
+            disagree = np.ones_like(disagree, dtype=bool)
         compass_t = log.streams["compass"].t if log.has("compass") else inputs.compass_time[:0]
         return navigate_without_filter(
             self.name,

@@ -96,7 +96,9 @@ class IndirectScheme(FilteringScheme):
             tick_length_m=tuning.encoder_tick_m,
         )
         self.core_models = (
-            VelocityDifference(tuning.encoder_speed_std, across_velocity_variance_ratio),
+            VelocityDifference(
+                tuning.encoder_speed_std, across_velocity_variance_ratio, tuning.encoder_white_std
+            ),
             YawRateDifference(
                 tuning.gyro_noise_density, tuning.encoder_tick_m, tuning.encoder_white_std
             ),

@@ -288,6 +288,9 @@ class SensorModel(ABC):
     """
 
     stream_name: ClassVar[str]
+    #: the name its random numbers are keyed by (``component_rng``); None: ``stream_name``. A
+    #: reference sensor that produces a stream's kind of reading draws independently of it.
+    rng_component: ClassVar[str | None] = None
     averaging: ClassVar[str]  # "interval" or "instant"
     parameter_names: ClassVar[tuple[str, ...]] = ()
     #: Gauss–Markov correlation time of the bias drift [s]; None: random walk (or no drift)
@@ -408,7 +411,7 @@ class SensorModel(ABC):
         period = self.sample_period_s
         first = t0 + self.start_offset_s
         count = max(math.floor((t_end - first) * self.rate_hz) + 2, 0)
-        rng = component_rng(seed, TIMETABLE_RUN, self.stream_name)
+        rng = component_rng(seed, TIMETABLE_RUN, self.rng_component or self.stream_name)
         clip = JITTER_CLIP_PERIODS * period
         jitter = np.clip(self.jitter_s * rng.standard_normal(count), -clip, clip)
         t = first + np.arange(count) / self.rate_hz + jitter
@@ -469,7 +472,7 @@ class SensorModel(ABC):
         draws = {d.key: np.empty((k, *d.shape)) for d in specs}
         lost = np.empty((k, n), dtype=bool)
         for i, run in enumerate(run_indices):
-            rng = component_rng(seed, int(run), self.stream_name)
+            rng = component_rng(seed, int(run), self.rng_component or self.stream_name)
             for name, prior in self._priors.items():
                 parameters[name][i] = prior.draw(rng)
             for d in specs:
@@ -514,15 +517,31 @@ class SensorSuite:
           rate_hz: 100.0
           ...
 
-    Every keyword besides ``name`` is a stream name (``encoders``, ``gyro``, …) with the model
-    that produces it, or null for a sensor the grade lacks; a model must produce the stream it is
-    given for. Streams keep the order they are given in.
+    Every keyword besides ``name`` and ``reference`` is a stream name (``encoders``, ``gyro``, …)
+    with the model that produces it, or null for a sensor the grade lacks; a model must produce
+    the stream it is given for. Streams keep the order they are given in.
+
+    ``reference``: a position-fix model (:class:`~fusion_arch.sensors.position_fix.ReferenceFix`,
+    e.g. GPS) whose fixes become the log's per-run :class:`~fusion_arch.log.Reference` — what
+    a recorded log's GPS is: scored against (``metrics.against=reference``), never seen by a
+    scheme.
     """
 
-    def __init__(self, name: str, **models: SensorModel | None) -> None:
+    def __init__(
+        self, name: str, reference: SensorModel | None = None, **models: SensorModel | None
+    ) -> None:
         if not isinstance(name, str) or not name:
             raise ValueError(f"SensorSuite: name must be a non-empty string, got {name!r}")
         self.name = name
+        if reference is not None and (
+            not isinstance(reference, SensorModel) or reference.stream_name != "position_fix"
+        ):
+            raise ValueError(
+                f"SensorSuite {name!r}: reference must be a position-fix model"
+                f" (fusion_arch.sensors.position_fix.ReferenceFix) or null,"
+                f" got {type(reference).__name__}"
+            )
+        self.reference = reference
         for stream, model in models.items():
             if model is None:
                 continue
@@ -607,3 +626,12 @@ class SensorSuite:
             parameters.update(out.parameters)
             tracks.update(out.tracks)
         return streams, parameters, tracks
+
+    def simulate_reference(
+        self, truth: Truth, seed: int, run_indices: Sequence[int]
+    ) -> Stream | None:
+        """The reference sensor's fixes (K, R, 2) on its timetable, or None without one."""
+        if self.reference is None:
+            return None
+        runs = [int(r) for r in run_indices]
+        return self.reference.simulate(truth, None, 1.0, int(seed), runs).stream

@@ -9,6 +9,19 @@ ideal compass derives from the body-frame field (α − atan2(B_y, B_x), see
 turn the horizontal field. Q rounds to the output resolution (a divisor of 360°) and the result is
 wrapped to (−π, π]. Noise and resolution are configured in degrees, as datasheets state them; the
 reading and the b_compass prior are in radians.
+
+**Heading from an AHRS** (``ahrs_time_constant_s`` = τ > 0): many robots have no compass module
+but an IMU whose orientation comes from a magnetometer-aided attitude filter (a complementary
+filter, Mahony et al. 2008, IEEE TAC 53(5)); its yaw follows the gyro at short time scales and the
+magnetic heading at long ones. With the gyro taken as exact, its error is the magnetic deflection
+δ(t) = wrap(ψ_mag(t) − θ(t)) low-passed with time constant τ,
+
+    τ·dδ̄/dt = δ − δ̄,  δ̄(t₀) = δ(t₀),     ψ_k = θ(t_k − τ_lat) + δ̄(t_k − τ_lat),
+
+integrated exactly per step of the truth grid (δ held over each step). A slow pass beside a row of
+parked cars thus deflects the heading smoothly for as long as the cars are near — the coloured
+disturbance of issue 9's held-out log (up to 40° for minutes), which no white-noise innovation
+gate can reject.
 """
 
 from __future__ import annotations
@@ -32,6 +45,8 @@ class ElectronicCompass(SensorModel):
         noise_std_deg: white heading noise std per sample [°].
         resolution_deg: output step [°], 0 (off) or a divisor of 360°.
         b_compass: prior ``{mean, std}`` of the heading bias [rad] (paper B_c).
+        ahrs_time_constant_s: τ [s] of an AHRS's magnetic correction (module docstring); 0: an
+            electronic compass reading the field at the instant.
     """
 
     stream_name = "compass"
@@ -49,6 +64,7 @@ class ElectronicCompass(SensorModel):
         noise_std_deg: float = 0.0,
         resolution_deg: float = 0.0,
         b_compass: Mapping[str, Any] | None = None,
+        ahrs_time_constant_s: float = 0.0,
     ) -> None:
         super().__init__(
             rate_hz,
@@ -62,6 +78,9 @@ class ElectronicCompass(SensorModel):
         owner = type(self).__name__
         self.noise_std_deg = check_nonnegative(owner, "noise_std_deg", noise_std_deg, "degrees")
         self.resolution_deg = check_nonnegative(owner, "resolution_deg", resolution_deg, "degrees")
+        self.ahrs_time_constant_s = check_nonnegative(
+            owner, "ahrs_time_constant_s", ahrs_time_constant_s, "s"
+        )
         if self.resolution_deg > 0:
             steps = 360.0 / self.resolution_deg
             if abs(steps - round(steps)) > 1e-9 * steps:
@@ -87,6 +106,12 @@ class ElectronicCompass(SensorModel):
             "noise_std_deg": self.noise_std_deg,
             "resolution_deg": self.resolution_deg,
             "resolution_rad": self.resolution_rad,
+            # only when set: logs of instantaneous compasses keep their header byte for byte
+            **(
+                {"ahrs_time_constant_s": self.ahrs_time_constant_s}
+                if self.ahrs_time_constant_s > 0
+                else {}
+            ),
         }
 
     def _true_quantities(self, inputs: SimulationInput, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -94,8 +119,34 @@ class ElectronicCompass(SensorModel):
         if environment is None:
             raise ValueError("ElectronicCompass: needs a MagneticEnvironment, got None")
         _, instant = self.measurement_windows(t)
+        if self.ahrs_time_constant_s > 0:
+            return {"heading": self._ahrs_heading(inputs, instant)}
         field = environment.field_body(pose_at(inputs.truth, instant)).reshape(-1, 3)
         return {"heading": environment.heading_from_body_field(field)}
+
+    def _ahrs_heading(self, inputs: SimulationInput, instant: np.ndarray) -> np.ndarray:
+        """θ + δ̄ at ``instant`` (module docstring), δ̄ low-passed on the truth grid."""
+        truth, environment = inputs.truth, inputs.environment
+        pose = truth.pose
+        magnetic = environment.heading_from_body_field(environment.field_body(pose).reshape(-1, 3))
+        deflection = wrap_angle(magnetic - pose[:, 2])
+        decay = np.exp(-np.diff(truth.t) / self.ahrs_time_constant_s)
+        low_passed = np.empty_like(deflection)
+        low_passed[0] = deflection[0]
+        # δ̄[k+1] = a·δ̄[k] + (1 − a)·δ[k]: a first-order recursion (scipy.signal.lfilter needs a
+        # constant step; the truth grid's steps are equal only up to rounding)
+        if np.allclose(decay, decay[0], rtol=0, atol=1e-12):
+            from scipy.signal import lfilter
+
+            a = float(decay[0])
+            low_passed[1:], _ = lfilter(
+                [1.0 - a], [1.0, -a], deflection[:-1], zi=[a * deflection[0]]
+            )
+        else:
+            for k, a in enumerate(decay):
+                low_passed[k + 1] = a * low_passed[k] + (1.0 - a) * deflection[k]
+        heading = np.unwrap(pose[:, 2]) + low_passed
+        return wrap_angle(np.interp(instant, truth.t, heading))
 
     def _run_draws(self, n: int) -> list[Draw]:
         return [Draw("noise", (n,))]

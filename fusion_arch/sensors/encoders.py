@@ -20,7 +20,9 @@ mean speed over its window (t_k − τ_lat − Δ_k, t_k − τ_lat],
 
 so the distance error is bounded by one tick per sample and never accumulates (Borenstein,
 Everett & Feng, *Where am I?*, 1996, §1.1). ℓ = 0 gives the exact raw interval mean. Optional
-white speed noise (std per sample) is added on top.
+white speed noise (std per sample) is added on top; with ``still_reads_zero`` it is not added to a
+wheel that does not turn over the sample (a wheel controller's speed estimate of a motionless
+wheel is exactly zero, as the odometry of a robot standing still is).
 
 The count error is the difference of two count phases, so its per-sample variance is
 (ℓ/Δ)² / 6 (two independent uniform phases, each (ℓ/Δ)²/12); that is what
@@ -55,6 +57,7 @@ class WheelEncoders(SensorModel):
         tick_length_m: rim distance per encoder count [m] (wheel circumference / counts per
             wheel revolution); 0 disables the quantization.
         speed_noise_std_m_per_s: white noise std added to each speed sample [m/s].
+        still_reads_zero: no speed noise on samples over which the wheel does not turn.
         s_left, s_right, s_track: priors ``{mean, std}`` of the scale factor errors
             (dimensionless; paper S_L, S_R, S_D).
     """
@@ -76,6 +79,7 @@ class WheelEncoders(SensorModel):
         s_left: Mapping[str, Any] | None = None,
         s_right: Mapping[str, Any] | None = None,
         s_track: Mapping[str, Any] | None = None,
+        still_reads_zero: bool = False,
     ) -> None:
         super().__init__(
             rate_hz,
@@ -91,6 +95,11 @@ class WheelEncoders(SensorModel):
         self.speed_noise_std_m_per_s = check_nonnegative(
             owner, "speed_noise_std_m_per_s", speed_noise_std_m_per_s, "m/s"
         )
+        if not isinstance(still_reads_zero, bool):
+            raise ValueError(
+                f"{owner}: still_reads_zero must be true or false, got {still_reads_zero!r}"
+            )
+        self.still_reads_zero = still_reads_zero
 
     def measurement_noise_std(self, interval_s: float | None = None) -> np.ndarray:
         """(2,) per-sample speed noise std [m/s]: white noise and tick-count error (ℓ/Δ)/√6."""
@@ -113,6 +122,8 @@ class WheelEncoders(SensorModel):
         return {
             "tick_length_m": self.tick_length_m,
             "speed_noise_std_m_per_s": self.speed_noise_std_m_per_s,
+            # only when set: logs of the grades without it keep their header byte for byte
+            **({"still_reads_zero": True} if self.still_reads_zero else {}),
         }
 
     def _true_quantities(self, inputs: SimulationInput, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -159,6 +170,8 @@ class WheelEncoders(SensorModel):
                 out=values[:, :, wheel],
             )
             values[:, :, wheel] += speed
+            if self.still_reads_zero:
+                np.copyto(values[:, :, wheel], 0.0, where=speed == 0.0)
         return values, {}
 
     def _counted_speed(

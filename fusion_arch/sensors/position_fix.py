@@ -115,3 +115,15 @@ class PositionFixSensor(SensorModel):
         bias = bias_drift(t, draws["bias"], q, self.bias_correlation_time_s) + decay * start
         values = true["position"][None] + self.noise_std_m * draws["noise"] + bias
         return values, {}
+
+
+class ReferenceFix(PositionFixSensor):
+    """Position fixes that are the simulation's *reference*, not a sensor a scheme reads.
+
+    A recorded log's GPS is often the only reference there is (issue 9's held-out log); a grade's
+    ``reference`` entry (:class:`~fusion_arch.sensors.base.SensorSuite`) simulates that: the same
+    model as :class:`PositionFixSensor`, drawn from its own random numbers (component
+    ``reference``), delivered as the log's per-run :class:`~fusion_arch.log.Reference`.
+    """
+
+    rng_component = "reference"

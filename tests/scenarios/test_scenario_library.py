@@ -47,7 +47,10 @@ def test_every_scenario_yaml_instantiates_and_generates_a_finite_truth(library, 
     assert np.all(truth.v[:still] == 0.0) and np.all(truth.omega[:still] == 0.0)
     assert truth.v[-1] == 0.0 and truth.omega[-1] == 0.0
     np.testing.assert_array_equal(truth.pose[0], scenario.initial_pose)
-    assert scenario.nominal_track_width_m == pytest.approx(0.40)
+    # the paper's TOM3D-sized robot indoors, a Husky-sized one outdoors (parking_lot_tour)
+    assert scenario.nominal_track_width_m == pytest.approx(
+        0.55 if path.stem == "parking_lot_tour" else 0.40
+    )
     for stream in scenario.sensor_outages:
         assert stream in STREAM_COLUMNS
 

@@ -83,11 +83,25 @@ def test_missing_required_stream_fails_before_starting(name: str, corridor) -> N
 
 @pytest.mark.parametrize("name", FILTERED)
 def test_magnetometer_gate_without_magnetometer_fails_clearly(name: str, corridor) -> None:
+    """A gate without a χ² fallback refuses a log without magnetometer (one line)."""
     log = replace(
         corridor, streams={k: v for k, v in corridor.streams.items() if k != "magnetometer"}
     )
     with pytest.raises(SchemeError, match="needs a magnetometer stream"):
-        make_scheme(name, gating="field_strength").run(log)
+        make_scheme(name, gating="inclination").run(log)
+
+
+@pytest.mark.parametrize("name", FILTERED)
+def test_field_strength_gate_without_magnetometer_is_its_chi2_fallback(name: str, corridor) -> None:
+    """The shipped field-strength gate on an AHRS-only log: the χ² gate at its fallback
+    probability (0.99, as gating=chi2), reading for reading."""
+    log = replace(
+        corridor, streams={k: v for k, v in corridor.streams.items() if k != "magnetometer"}
+    )
+    fallback = make_scheme(name, gating="field_strength").run(log)
+    chi2 = make_scheme(name, gating="chi2").run(log)
+    np.testing.assert_array_equal(fallback.compass_accepted, chi2.compass_accepted)
+    np.testing.assert_allclose(fallback.pose, chi2.pose, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", FILTERED)
