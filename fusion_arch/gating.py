@@ -150,7 +150,7 @@ class CompassGate:
             return np.zeros(0), np.zeros((log.runs, 0), dtype=bool)
         compass = log.streams["compass"]
         ok = np.broadcast_to(compass.valid, compass.valid.shape).copy()
-        if not self.uses_magnetometer:
+        if not self.for_log(log).uses_magnetometer:  # none needed, or its χ² fallback
             return compass.t, ok
         self.check_log(log)
         mag = log.streams["magnetometer"]
