@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from bag_support import FIX, IMU, ODOM, write_synthetic_bag
 from cli_support import fusion_arch
 from evo.core import metrics as evo_metrics
@@ -70,6 +71,30 @@ def test_unseen_bag_runs_from_the_command_line_scored_against_its_gps(tmp_path: 
     np.testing.assert_allclose(ape.get_statistic(evo_metrics.StatisticsType.rmse), ate, rtol=1e-5)
     with np.load(job / "series.npz") as series:
         assert str(series["alignment_method"]) == "se2" and series["ref_error_m"].size == 98
+
+
+@pytest.mark.parametrize("scheme", ["indirect_feedback", "odometry_gyro"])
+def test_issue_9s_command_runs_as_given_identified_and_without_a_gate_override(
+    tmp_path: Path, scheme: str
+) -> None:
+    """Issue 9's command verbatim: tuning=identified, no gating= (no magnetometer in the bag:
+    the default field-strength gate gives way to its χ² fallback), scored against the GPS."""
+    write_synthetic_bag(tmp_path)
+    done = fusion_arch(
+        *BAG_ARGS,
+        "tuning=identified",
+        f"scheme={scheme}",
+        "metrics.align=se2",
+        "output.trajectories=tum",
+        "hydra.run.dir=job",
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "(se2-aligned)" in done.stdout
+    table = pd.read_parquet(tmp_path / "job" / "results.parquet")
+    assert table["tuning"].tolist() == ["identified"] and not table["diverged"].any()
+    assert float(table["ate_rmse_m"].iloc[0]) < 0.05  # noise-free sensors: on the GPS track
+    assert (tmp_path / "job" / "trajectories" / "run_0000_estimate_at_reference.tum").is_file()
 
 
 def test_wrong_mount_is_visible_in_the_score(tmp_path: Path) -> None:
