@@ -108,6 +108,14 @@ def white_speed_variance(white_std: float, still: np.ndarray) -> np.ndarray:
     return np.where(still, floor**2, float(white_std) ** 2)
 
 
+def speed_sample_variance(speed_std: float, white_std: float, block: Any) -> np.ndarray:
+    """(K,) [m²/s²] one wheel's per-sample speed variance over ``block``: the tick part
+    (``speed_std``² − ``white_std``²) plus the white part, at its standstill figure where the
+    block stands still (:func:`wheels_still`)."""
+    per_sample = speed_std**2 - white_std**2
+    return per_sample + white_speed_variance(white_std, wheels_still(block))
+
+
 @dataclass(frozen=True)
 class MeasurementRows:
     """A group of scalar measurement rows of one update (see the module docstring).

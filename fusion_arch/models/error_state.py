@@ -24,6 +24,7 @@ from fusion_arch.models.base import (
     MeasurementModel,
     MeasurementRows,
     StateLayout,
+    speed_sample_variance,
     wheels_still,
     white_speed_variance,
 )
@@ -309,9 +310,7 @@ class VelocityDifference(MeasurementModel):
     def variance(self, block: NavInputs) -> np.ndarray:
         """(K, 2) [m²/s²] along and across noise variances; a block standing still keeps the
         tick part and the standstill figure of the white part (``models.base.wheels_still``)."""
-        white = self.encoder_white_std
-        per_sample = self.encoder_speed_std**2 - white**2
-        per_sample = per_sample + white_speed_variance(white, wheels_still(block))
+        per_sample = speed_sample_variance(self.encoder_speed_std, self.encoder_white_std, block)
         along = 0.5 * per_sample
         return np.stack([along, along * self.across_variance_ratio], axis=1)
 

@@ -22,8 +22,7 @@ from fusion_arch.models.base import (
     MeasurementModel,
     MeasurementRows,
     StateLayout,
-    wheels_still,
-    white_speed_variance,
+    speed_sample_variance,
 )
 from fusion_arch.models.count_phase import END, N_PHASES, PHASE_NAMES, START
 from fusion_arch.nav import parameters as P
@@ -179,9 +178,9 @@ class WheelSpeedReadings(MeasurementModel):
             h[:, w] = h[:, w] - per_second * (phases[:, END.start + w] - phases[:, START.start + w])
         observed = np.stack([r.encoder_left, r.encoder_right], axis=1)
         # standing still (every reading exactly 0): the white part at its standstill figure
-        white = self.encoder_white_std
-        per_sample = self.encoder_speed_std**2 - white**2
-        per_sample = per_sample + white_speed_variance(white, wheels_still(context.block))
+        per_sample = speed_sample_variance(
+            self.encoder_speed_std, self.encoder_white_std, context.block
+        )
         variance = per_sample * r.encoder_sample_factor
         valid = np.repeat(r.encoder_available[:, None], 2, axis=1)
         return MeasurementRows.build(
