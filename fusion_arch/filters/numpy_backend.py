@@ -16,9 +16,11 @@ Implementation notes:
   batched ``np.linalg.solve``, a batched Cholesky with substitution and ``scipy.linalg``'s
   per-matrix solvers, the fastest; ``tests/benchmarks/test_bench_kernels.py`` times the
   alternatives side by side (ratios, measured in the same run).
-- The sequential update skips the scalar rows that are zero in H for every run (rows without
-  data: a dropped compass sample, a missing stream), whose step has zero gain and would only
-  symmetrise P; the result is the same to the last bit (:func:`_uninformative_rows`).
+- The sequential update's loop over runs and rows is compiled (:mod:`.compiled`, numba): at
+  K = 1 the numpy loop cost a dozen small array calls per row, at K = 100 its (K, n, n)
+  temporaries. It skips a run's scalar rows that are zero in H (rows without data: a dropped
+  compass sample, a missing stream), whose step has zero gain and would only symmetrise P; the
+  result is the same to the last bit.
 - Runs that are not active are dropped before any arithmetic (NaN rows in their measurements are
   never touched) and scattered back unchanged.
 """
@@ -174,45 +176,23 @@ def _joint_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
 
 
 def _sequential_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
-    """Scalar-by-scalar update linearised at the prior; diagnostics and gate from the joint NIS."""
+    """Scalar-by-scalar update linearised at the prior (the compiled loop of
+    :func:`fusion_arch.filters.compiled.sequential_rows`); diagnostics and gate from the joint
+    NIS."""
+    # imported here: numba's import (≈ 0.5 s) is paid only by a process that filters
+    from fusion_arch.filters.compiled import sequential_rows
+
     H, R = problem.measurement_matrix, problem.measurement_noise_covariance
-    x_prior = problem.mean
+    runs, m, n = problem.runs, problem.measurement_dim, problem.state_dim
     y = _residual(problem)
     _, S, _, nis = _innovation_statistics(problem, y)
-    x, P = x_prior.copy(), problem.covariance.copy()
-    skippable = _uninformative_rows(problem, y)
-    symmetric = False
-    for k in range(problem.measurement_dim):
-        if skippable[k]:  # zero gain: the step would only symmetrise P (module notes)
-            if not symmetric:
-                P, symmetric = symmetrise(P), True
-            continue
-        symmetric = True
-        row = H[..., k, :]  # (n,) shared or (K, n) per run
-        variance = R[..., k, k]  # () or (K,)
-        y_k = y[:, k] - np.einsum("...j,...j->...", row, x - x_prior)
-        Ph = np.einsum("...ij,...j->...i", P, row)
-        gain = Ph / (np.einsum("...j,...j->...", row, Ph) + variance)[:, None]
-        x = x + gain * y_k[:, None]
-        A = P - gain[:, :, None] * np.einsum("...j,...ji->...i", row, P)[:, None, :]
-        Ah = np.einsum("...ij,...j->...i", A, row)
-        variance = np.broadcast_to(variance, y_k.shape)
-        P = A - Ah[:, :, None] * gain[:, None, :]
-        P = symmetrise(P + variance[:, None, None] * gain[:, :, None] * gain[:, None, :])
+    x, P = sequential_rows(
+        np.ascontiguousarray(problem.mean),
+        np.ascontiguousarray(problem.covariance),
+        np.ascontiguousarray(y),
+        np.ascontiguousarray(np.broadcast_to(H, (runs, m, n))),
+        np.ascontiguousarray(np.broadcast_to(np.diagonal(R, axis1=-2, axis2=-1), (runs, m))),
+    )
     accepted = _accepted(problem, nis)
     x, P = _keep_rejected(problem, accepted, x, P)
     return x, P, y, S, nis, accepted
-
-
-def _uninformative_rows(problem: MeasurementProblem, y: np.ndarray) -> np.ndarray:
-    """(m,) bool: rows whose scalar step cannot change x or P in any run — H row zero, noise
-    variance non-zero, finite innovation, and a finite prior x, P — so the step reduces exactly to
-    P ← (P + Pᵀ)/2 (gain P·0/(0 + r) = 0). Rows the models marked invalid are of this kind."""
-    m = problem.measurement_dim
-    if not (np.isfinite(problem.covariance).all() and np.isfinite(problem.mean).all()):
-        return np.zeros(m, dtype=bool)
-    H, R = problem.measurement_matrix, problem.measurement_noise_covariance
-    zero_rows = ~(H != 0.0).any(axis=-1)  # (m,) or (K, m)
-    variances = np.diagonal(R, axis1=-2, axis2=-1)
-    skippable = zero_rows & (variances != 0.0) & np.isfinite(y)
-    return skippable if skippable.ndim == 1 else skippable.all(axis=0)

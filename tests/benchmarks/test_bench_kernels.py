@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from fusion_arch.filters import make_backend
+from fusion_arch.filters.compiled import sequential_rows
 
 STATE_DIM, MEASUREMENT_DIM = 15, 3
 
@@ -79,3 +80,47 @@ def test_bench_innovation_solve(benchmark, solver: str, m: int) -> None:
     benchmark.group = f"innovation solve m={m} K=1000"
     result = benchmark(SOLVERS[solver], S, rhs)
     np.testing.assert_allclose(S @ result, rhs, atol=1e-10)
+
+
+def _numpy_row_loop(
+    x_prior: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The sequential rows as a batched numpy loop over rows (the kernel before
+    ``filters/compiled.py``): the baseline the compiled loop is timed against in the same run."""
+    x, P = x_prior.copy(), P.copy()
+    for k in range(y.shape[1]):
+        row, variance = H[:, k, :], r[:, k]
+        y_k = y[:, k] - np.einsum("kj,kj->k", row, x - x_prior)
+        Ph = np.einsum("kij,kj->ki", P, row)
+        gain = Ph / (np.einsum("kj,kj->k", row, Ph) + variance)[:, None]
+        x = x + gain * y_k[:, None]
+        A = P - gain[:, :, None] * np.einsum("kj,kji->ki", row, P)[:, None, :]
+        Ah = np.einsum("kij,kj->ki", A, row)
+        P = A - Ah[:, :, None] * gain[:, None, :]
+        P = P + variance[:, None, None] * gain[:, :, None] * gain[:, None, :]
+        P = 0.5 * (P + np.swapaxes(P, 1, 2))
+    return x, P
+
+
+SEQUENTIAL = {"compiled": sequential_rows, "numpy_rows": _numpy_row_loop}
+
+
+@pytest.mark.benchmark_case
+@pytest.mark.parametrize("runs", [1, 100])
+@pytest.mark.parametrize("loop", sorted(SEQUENTIAL))
+def test_bench_sequential_rows(benchmark, loop: str, runs: int) -> None:
+    """The sequential update's row loop, n = 20 (the direct filter's state), m = 6 rows."""
+    rng = np.random.default_rng(runs)
+    n, m = 20, 6
+    A = rng.standard_normal((runs, n, n))
+    P = A @ np.swapaxes(A, 1, 2) / n + np.eye(n)
+    P = 0.5 * (P + np.swapaxes(P, 1, 2))
+    x = rng.standard_normal((runs, n))
+    y = rng.standard_normal((runs, m))
+    H = rng.standard_normal((runs, m, n)) / np.sqrt(n)
+    r = rng.uniform(0.1, 1.0, (runs, m))
+    benchmark.group = f"sequential rows n=20 m=6 K={runs}"
+    x_post, P_post = benchmark(SEQUENTIAL[loop], x, P, y, H, r)
+    x_ref, P_ref = _numpy_row_loop(x, P, y, H, r)
+    np.testing.assert_allclose(x_post, x_ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(P_post, P_ref, rtol=0, atol=1e-12)

@@ -152,6 +152,23 @@ def test_sequential_numpy_equals_filterpy(m: int, case: str) -> None:
     assert_results_close(result_np, result_fp, 1e-9)
 
 
+def test_sequential_rows_without_data_in_some_runs_equal_filterpy() -> None:
+    """Rows zero in H for some runs only (a compass sample one run dropped, or a row no run has):
+    the compiled loop skips them per run (zero gain) and still equals filterpy's full steps."""
+    problem = make_problem(3, seed=250, diagonal_noise=True)
+    H = problem.H.copy()
+    H[::2, 1, :] = 0.0  # row 1: no data in every other run
+    H[:, 2, :] = 0.0  # row 2: no data in any run
+    problem.H = H
+    result_np = _call_update(NUMPY, "update_sequential", problem, {})
+    result_fp = _call_update(FILTERPY, "update_sequential", problem, {})
+    assert_results_close(result_np, result_fp, 1e-9)
+    single = _call_update(
+        NUMPY, "update_sequential", make_problem(3, seed=250, diagonal_noise=True), {}
+    )
+    assert not np.allclose(result_np.mean, single.mean)  # the dropped rows did matter
+
+
 @pytest.mark.parametrize("backend", [NUMPY, FILTERPY], ids=lambda b: b.name)
 @pytest.mark.parametrize("m", MEASUREMENT_DIMS)
 @pytest.mark.parametrize("case", sorted(UPDATE_OPTIONS))

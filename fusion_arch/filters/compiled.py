@@ -1,0 +1,115 @@
+"""Compiled (numba) loops of the numpy backend: the scalar-by-scalar sequential update.
+
+The maths is that of :mod:`fusion_arch.filters.base` (Simon 2006 §7.1, Joseph form after Bucy &
+Joseph 1968): for each run and each scalar row h with variance r, linearised at the prior x⁻::
+
+    y_k = [z − h(x⁻)]_k − h (x − x⁻)
+    g   = P h / (hᵀ P h + r)
+    x  ← x + g y_k
+    A   = P − g (hᵀ P)
+    P  ← sym(A − (A h) gᵀ + r g gᵀ)        sym(M) = (M + Mᵀ)/2
+
+exactly the numpy kernel's order of operations per run. A row that is zero in H for this run,
+has a non-zero variance and a finite innovation, on a finite x and P, has zero gain: its step
+reduces to P ← sym(P), which is what is done (the numpy notes: "the result is the same to the last
+bit"). Rows are processed in order; runs are independent, one after the other.
+
+Why compiled: at K = 1 the numpy loop costs a dozen small array calls per row; at K = 100 its
+(K, n, n) temporaries per row dominate the update. Measured in the same run
+(``tests/benchmarks/test_bench_kernels.py``, ratios only). The filterpy backend stays the
+reference the numpy backend is tested equal to (1e-9, ``tests/filters``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["sequential_rows"]
+
+
+@njit(cache=True)
+def _symmetrise_in_place(P: np.ndarray) -> None:
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            mean = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = mean
+            P[j, i] = mean
+
+
+@njit(cache=True)
+def _all_finite(a: np.ndarray) -> bool:
+    for value in a.ravel():
+        if not np.isfinite(value):
+            return False
+    return True
+
+
+@njit(cache=True)
+def sequential_rows(
+    x_prior: np.ndarray, P_prior: np.ndarray, y: np.ndarray, H: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Posterior (x (K, n), P (K, n, n)) of the sequential update of every run.
+
+    ``x_prior`` (K, n), ``P_prior`` (K, n, n), ``y`` (K, m) the joint innovation z − h(x⁻),
+    ``H`` (K, m, n), ``r`` (K, m) the row variances (the diagonal of R).
+    """
+    runs, n = x_prior.shape
+    m = y.shape[1]
+    x_out = x_prior.copy()
+    P_out = P_prior.copy()
+    Ph = np.empty(n)
+    hP = np.empty(n)
+    gain = np.empty(n)
+    Ah = np.empty(n)
+    for k in range(runs):
+        x = x_out[k]
+        P = P_out[k]
+        finite = _all_finite(P) and _all_finite(x)
+        symmetric = False
+        for row in range(m):
+            h = H[k, row]
+            zero = True
+            for j in range(n):
+                if h[j] != 0.0:
+                    zero = False
+                    break
+            if zero and r[k, row] != 0.0 and np.isfinite(y[k, row]) and finite:
+                if not symmetric:
+                    _symmetrise_in_place(P)
+                    symmetric = True
+                continue
+            symmetric = True
+            y_k = y[k, row]
+            for j in range(n):
+                y_k -= h[j] * (x[j] - x_prior[k, j])
+            s = r[k, row]
+            for i in range(n):
+                acc_ph = 0.0
+                acc_hp = 0.0
+                for j in range(n):
+                    acc_ph += P[i, j] * h[j]
+                    acc_hp += h[j] * P[j, i]
+                Ph[i] = acc_ph
+                hP[i] = acc_hp
+            hPh = 0.0
+            for j in range(n):
+                hPh += h[j] * Ph[j]
+            denominator = hPh + s
+            for i in range(n):
+                gain[i] = Ph[i] / denominator
+                x[i] += gain[i] * y_k
+            for i in range(n):
+                for j in range(n):
+                    P[i, j] -= gain[i] * hP[j]
+            for i in range(n):
+                acc = 0.0
+                for j in range(n):
+                    acc += P[i, j] * h[j]
+                Ah[i] = acc
+            for i in range(n):
+                for j in range(n):
+                    P[i, j] = P[i, j] - Ah[i] * gain[j] + s * gain[i] * gain[j]
+            _symmetrise_in_place(P)
+    return x_out, P_out
