@@ -443,13 +443,22 @@ def _check_log_fits(cfg: DictConfig, components: Components, duration_s: float) 
         )
 
 
+def _sensors_key(components: Components) -> str:
+    """The results' ``sensors`` key: the simulated grade; for a recorded log ``recorded`` (no
+    grade drew its readings), unless its tuning is matched to a grade — then that grade, which is
+    all the filter assumes about the log's sensors."""
+    if components.dataset is None or components.tuning_choice.kind == "matched":
+        return components.sensors.name
+    return "recorded"
+
+
 def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
     scheme = components.scheme
     assert scheme is not None
     return {
         "scheme": scheme.name,
         "scenario": components.dataset[0] if components.dataset else components.scenario.name,
-        "sensors": components.sensors.name,
+        "sensors": _sensors_key(components),
         "gating": components.gating.name,
         "filter_rate_hz": float(components.filter_settings.rate_hz),
         "backend": components.filter_settings.backend.name,

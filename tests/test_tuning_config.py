@@ -202,6 +202,11 @@ def test_identify_task_writes_a_tuning_that_file_reads_back(
         np.testing.assert_allclose(
             from_file["results"][column], identified["results"][column], rtol=0, atol=1e-9
         )
+    # no grade drew a recorded log's readings: its results say so, unless the tuning is a grade's
+    matched = run(_compose([*base, "tuning=matched", "output.dir=null"]))
+    assert set(identified["results"]["sensors"]) == {"recorded"}
+    assert set(from_file["results"]["sensors"]) == {"recorded"}
+    assert set(matched["results"]["sensors"]) == {"mems_2012"}
     # refused without overwrite, like output.log
     again = fusion_arch("task=identify", "dataset=librsf_indoor_uwb", f"output.tuning={path}")
     assert again.returncode == 2 and "output.tuning" in again.stderr
