@@ -128,6 +128,7 @@ class SchemeTiming:
 
 def time_scheme(scheme: Scheme, log: SensorLog) -> SchemeTiming:
     """Process and wall time of one ``scheme.run(log)`` and the size of its filter problem."""
+    scheme.prepare()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     estimate = scheme.run(log)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
@@ -206,6 +207,7 @@ def _estimate_long_log(path: Path, rate_hz: float, scheme: str) -> dict[str, flo
     log = SensorLog.load(path)
     loaded_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     runner = make_scheme(scheme, rate_hz)
+    runner.prepare()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     estimate = runner.run(log)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0

@@ -443,13 +443,14 @@ def _check_log_fits(cfg: DictConfig, components: Components, duration_s: float) 
         )
 
 
-def _sensors_key(components: Components) -> str:
-    """The results' ``sensors`` key: the simulated grade; for a recorded log ``recorded`` (no
-    grade drew its readings), unless its tuning is matched to a grade — then that grade, which is
-    all the filter assumes about the log's sensors."""
+def _sensors_key(components: Components, log: SensorLog | None = None) -> str:
+    """The results' ``sensors`` key: the simulated grade; for a loaded log the grade its meta
+    names (a saved simulation) or ``recorded`` (no grade drew its readings), unless its tuning is
+    matched to a grade — then that grade, which is all the filter assumes about the sensors."""
     if components.dataset is None or components.tuning_choice.kind == "matched":
         return components.sensors.name
-    return "recorded"
+    drawn_by = log.meta.get("sensors") if log is not None else None
+    return str(drawn_by) if drawn_by else "recorded"
 
 
 def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
@@ -467,6 +468,13 @@ def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
         "tuning": components.tuning_choice.label,
         "seed": int(cfg.mc.seed),
     }
+
+
+def _label(keys: dict[str, Any]) -> str:
+    """``scheme @ rate Hz on scenario/sensors``, the job's name in its progress lines."""
+    return (
+        f"{keys['scheme']} @ {keys['filter_rate_hz']:g} Hz on {keys['scenario']}/{keys['sensors']}"
+    )
 
 
 def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
@@ -487,12 +495,12 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
     threads = choose_threads(OmegaConf.select(cfg, "job.threads"), _hydra_cfg())
     blas = apply_threads(threads.threads)
     keys = _keys(cfg, components)
-    label = (
-        f"{keys['scheme']} @ {keys['filter_rate_hz']:g} Hz on {keys['scenario']}/{keys['sensors']}"
-    )
+    label = _label(keys)
     tum_dir = out_dir if OmegaConf.select(cfg, "output.trajectories") == "tum" else None
     if components.dataset is not None:
         log = _load_dataset(components)
+        keys["sensors"] = _sensors_key(components, log)
+        label = _label(keys)
         _check_rate_for_log(cfg, log)
         align = _align_setting(cfg, log.truth is not None)
         progress(f"{label}: {log.runs} run(s) of the recorded log")

@@ -106,6 +106,7 @@ def _process_chunk(
 ) -> None:
     log = faults.apply(log)
     log, removed = plausibility.apply(log)
+    scheme.prepare()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     estimate = scheme.run(log)
     acc.scheme_cpu_s += time.process_time() - cpu0

@@ -51,6 +51,22 @@ def test_run_simulates_and_saves(tmp_path: Path) -> None:
     np.testing.assert_array_equal(log.streams["gyro"].values, result["log"].streams["gyro"].values)
 
 
+def test_a_saved_simulation_keeps_its_grade_as_the_sensors_key(tmp_path: Path) -> None:
+    """A loaded log whose meta names the grade that drew it (a saved simulation) is reported
+    under that grade, whatever the tuning; only a log no grade drew is ``recorded``."""
+    path = tmp_path / "log.npz"
+    run(
+        _compose(
+            ["task=simulate", "mc.runs=1", "sensors=mems_2012_white_encoders", f"output.log={path}"]
+        )
+    )
+    base = ["dataset=sensorlog", f"dataset.path={path}", "scheme=dead_reckoning", "output.dir=null"]
+    identified = run(_compose([*base, "tuning=identified"]))
+    matched = run(_compose([*base, "tuning=matched"]))
+    assert set(identified["results"]["sensors"]) == {"mems_2012_white_encoders"}
+    assert set(matched["results"]["sensors"]) == {"mems_2012"}  # the grade the filter assumes
+
+
 def test_instantiate_components_reports_bad_config_in_one_line() -> None:
     cfg = _compose(["scenario.truth_rate_hz=10"])
     with pytest.raises(ConfigError, match=r"^scenario: .*truth_rate_hz .*got 10$") as info:

@@ -133,6 +133,11 @@ class KalmanBackend(abc.ABC):
     def name(self) -> str:
         """Backend name as used by ``filter.backend`` in the config."""
 
+    def prepare(self) -> None:
+        """Load what the first kernel call would otherwise load inside a timed region (compiled
+        code); default: nothing."""
+        return None
+
     def predict(
         self,
         mean: np.ndarray,

@@ -9,10 +9,19 @@ Joseph 1968): for each run and each scalar row h with variance r, linearised at 
     A   = P − g (hᵀ P)
     P  ← sym(A − (A h) gᵀ + r g gᵀ)        sym(M) = (M + Mᵀ)/2
 
-exactly the numpy kernel's order of operations per run. A row that is zero in H for this run,
+the numpy kernel's order of operations per element (numpy's einsum sums its terms in its own
+order, so the two agree to ~1e-16 relative, not to the last bit). A row that is zero in H for this run,
 has a non-zero variance and a finite innovation, on a finite x and P, has zero gain: its step
-reduces to P ← sym(P), which is what is done (the numpy notes: "the result is the same to the last
-bit"). Rows are processed in order; runs are independent, one after the other.
+reduces to P ← sym(P), which is what is done. The skip is decided per run, on that run's prior:
+a zero row of infinite variance therefore leaves a finite P finite (the full step would make it
+NaN, inf·0); the models give rows without data variance 1. Rows are processed in order; runs
+are independent, one after the other.
+
+Every argument is passed float64, C-contiguous and writable (:func:`rows_arguments`), so one
+compiled version serves every call; :func:`warm_up` loads (or compiles) it before any timed
+work. The compiled code is cached on disk (``cache=True``: next to this module, else numba's
+user-wide cache, or ``NUMBA_CACHE_DIR``); where no cache location is writable it is compiled in
+every process instead.
 
 Why compiled: at K = 1 the numpy loop costs a dozen small array calls per row; at K = 100 its
 (K, n, n) temporaries per row dominate the update. Measured in the same run
@@ -25,10 +34,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["sequential_rows"]
+__all__ = ["rows_arguments", "sequential_rows", "warm_up"]
 
 
-@njit(cache=True)
+def _compiled(function):
+    try:
+        return njit(cache=True)(function)
+    except RuntimeError:  # no writable cache location: compile in every process instead
+        return njit(function)
+
+
+@_compiled
 def _symmetrise_in_place(P: np.ndarray) -> None:
     n = P.shape[0]
     for i in range(n):
@@ -38,7 +54,7 @@ def _symmetrise_in_place(P: np.ndarray) -> None:
             P[j, i] = mean
 
 
-@njit(cache=True)
+@_compiled
 def _all_finite(a: np.ndarray) -> bool:
     for value in a.ravel():
         if not np.isfinite(value):
@@ -46,7 +62,7 @@ def _all_finite(a: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@_compiled
 def sequential_rows(
     x_prior: np.ndarray, P_prior: np.ndarray, y: np.ndarray, H: np.ndarray, r: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -113,3 +129,28 @@ def sequential_rows(
                     P[i, j] = P[i, j] - Ah[i] * gain[j] + s * gain[i] * gain[j]
             _symmetrise_in_place(P)
     return x_out, P_out
+
+
+def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The arrays as float64, C-contiguous and writable (copies only where needed): the one
+    layout :func:`sequential_rows` is compiled for."""
+    return tuple(np.require(a, dtype=np.float64, requirements="CW") for a in arrays)
+
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Load (or compile) :func:`sequential_rows` once per process, outside any timed region."""
+    global _WARM
+    if not _WARM:
+        sequential_rows(
+            *rows_arguments(
+                np.zeros((1, 1)),
+                np.eye(1)[None],
+                np.zeros((1, 1)),
+                np.ones((1, 1, 1)),
+                np.ones((1, 1)),
+            )
+        )
+        _WARM = True

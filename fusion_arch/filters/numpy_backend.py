@@ -50,6 +50,12 @@ class NumpyBackend(KalmanBackend):
     def name(self) -> str:
         return "numpy"
 
+    def prepare(self) -> None:
+        """Load (or compile) the sequential update's compiled loop once per process."""
+        from fusion_arch.filters.compiled import warm_up
+
+        warm_up()
+
     def _predict(
         self,
         x: np.ndarray,
@@ -180,18 +186,20 @@ def _sequential_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
     :func:`fusion_arch.filters.compiled.sequential_rows`); diagnostics and gate from the joint
     NIS."""
     # imported here: numba's import (≈ 0.5 s) is paid only by a process that filters
-    from fusion_arch.filters.compiled import sequential_rows
+    from fusion_arch.filters.compiled import rows_arguments, sequential_rows
 
     H, R = problem.measurement_matrix, problem.measurement_noise_covariance
     runs, m, n = problem.runs, problem.measurement_dim, problem.state_dim
     y = _residual(problem)
     _, S, _, nis = _innovation_statistics(problem, y)
     x, P = sequential_rows(
-        np.ascontiguousarray(problem.mean),
-        np.ascontiguousarray(problem.covariance),
-        np.ascontiguousarray(y),
-        np.ascontiguousarray(np.broadcast_to(H, (runs, m, n))),
-        np.ascontiguousarray(np.broadcast_to(np.diagonal(R, axis1=-2, axis2=-1), (runs, m))),
+        *rows_arguments(
+            problem.mean,
+            problem.covariance,
+            y,
+            H if H.ndim == 3 else np.broadcast_to(H, (runs, m, n)),
+            np.broadcast_to(np.diagonal(R, axis1=-2, axis2=-1), (runs, m)),
+        )
     )
     accepted = _accepted(problem, nis)
     x, P = _keep_rejected(problem, accepted, x, P)

@@ -203,6 +203,12 @@ class Scheme(abc.ABC):
             except GatingError as exc:
                 raise SchemeError(str(exc)) from exc
 
+    def prepare(self) -> None:
+        """Load what the first run would otherwise load inside its own timing (the backend's
+        compiled kernels), so that CPU time measured around :meth:`run` is the estimate's."""
+        if self.uses_filter:
+            self.filter_settings.backend.prepare()
+
     def run(self, log: SensorLog) -> Estimate:
         """Estimate the K runs of a log; truth, if present, is removed first."""
         self.check_log(log)

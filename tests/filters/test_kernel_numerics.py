@@ -145,3 +145,22 @@ def test_predict_input_errors() -> None:
         NUMPY.predict(x, P, np.eye(3), np.eye(3), propagated_mean=np.zeros(3))
     with pytest.raises(ValueError, match=r"mean must have shape \(K, n\)"):
         NUMPY.predict(np.zeros(3), P, np.eye(3), np.eye(3))
+
+
+def test_one_compiled_version_serves_shared_and_per_run_matrices() -> None:
+    """Every call hands the compiled loop float64, C-contiguous, writable arrays (read-only
+    broadcast views are copied), so shared H/R, per-run H/R and m = 1 reuse one compiled
+    version (a second one would cost a compile of seconds inside a timed run)."""
+    from fusion_arch.filters.compiled import sequential_rows
+
+    backend = NumpyBackend()
+    backend.prepare()
+    rng = np.random.default_rng(7)
+    n = 4
+    for runs, m, shared in ((1, 1, True), (3, 2, True), (3, 2, False), (1, 3, False)):
+        H = rng.standard_normal((m, n) if shared else (runs, m, n))
+        R = np.eye(m) if shared else np.broadcast_to(np.eye(m), (runs, m, m))
+        x = np.zeros((runs, n))
+        P = np.broadcast_to(np.eye(n), (runs, n, n))  # read-only view, as callers may pass
+        backend.update_sequential(x, P, rng.standard_normal((runs, m)), H, R)
+    assert len(sequential_rows.signatures) == 1
