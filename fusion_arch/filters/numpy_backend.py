@@ -19,8 +19,8 @@ Implementation notes:
 - The sequential update's loop over runs and rows is compiled (:mod:`.compiled`, numba): at
   K = 1 the numpy loop cost a dozen small array calls per row, at K = 100 its (K, n, n)
   temporaries. It skips a run's scalar rows that are zero in H (rows without data: a dropped
-  compass sample, a missing stream), whose step has zero gain and would only symmetrise P; the
-  result is the same to the last bit.
+  compass sample, a missing stream), whose step has zero gain and would only symmetrise P. It
+  agrees with the former numpy row loop to ≈ 1e-16 relative (einsum sums in its own order).
 - Runs that are not active are dropped before any arithmetic (NaN rows in their measurements are
   never touched) and scattered back unchanged.
 """

@@ -541,39 +541,45 @@ class FilteringScheme(Scheme):
         )
         return self.finish(belief, estimate)
 
-    def _gauss_markov_columns(self) -> list[tuple[int, int, float, float]]:
-        """(parameter index, state column, q, T) of the tuning's Gauss–Markov parameters the
-        state holds (as ``name`` in a total state, ``d<name>`` in an error state)."""
+    def _gauss_markov_columns(self) -> list[tuple[int, int, float, float, float]]:
+        """(parameter index, state column, q, T, prior mean μ) of the tuning's Gauss–Markov
+        parameters the state holds (as ``name`` in a total state, ``d<name>`` in an error
+        state)."""
+        prior = self.tuning.prior_mean(1)[0]
         out = []
         for name, (q, correlation_s) in self.tuning.gauss_markov().items():
             for state_name in (name, f"d{name}"):
                 if self.layout.has(state_name):
                     column = int(self.layout.indices((state_name,))[0])
-                    out.append((PARAMETER_NAMES.index(name), column, q, correlation_s))
+                    index = PARAMETER_NAMES.index(name)
+                    out.append((index, column, q, correlation_s, float(prior[index])))
                     break
         return out
 
     def _gauss_markov_step(
-        self, belief: Belief, interval: Interval, columns: list[tuple[int, int, float, float]]
+        self,
+        belief: Belief,
+        interval: Interval,
+        columns: list[tuple[int, int, float, float, float]],
     ) -> None:
         """Decay of each Gauss–Markov parameter over the interval (Tuning docstring): the total
         estimate reverts to the prior mean μ — in the state of a direct filter, in the nominal
         parameters of an indirect one (whose error mean decays by the same factor) — and the
         covariance's row and column scale by a = e^(−Δ/T), plus q²·T/2·(1 − a²) on the diagonal."""
         duration = float(np.sum(interval.block.dt))
-        prior = self.tuning.prior_mean(1)[0]
         mean, covariance = belief.mean.copy(), belief.covariance.copy()
         nominal = belief.extra.get("parameters") if self.kind == "indirect" else None
-        for index, column, q, correlation_s in columns:
+        if nominal is not None:
+            nominal = nominal.copy()
+        for index, column, q, correlation_s, prior in columns:
             a = float(np.exp(-duration / correlation_s))
             # q²·T/2·(1 − a²) with 1 − a² = −expm1(−2Δ/T): exact also for T ≫ Δ (→ q²·Δ)
             added = q * q * correlation_s / 2.0 * -np.expm1(-2.0 * duration / correlation_s)
             if nominal is None:
-                mean[:, column] = prior[index] + (mean[:, column] - prior[index]) * a
+                mean[:, column] = prior + (mean[:, column] - prior) * a
             else:
                 mean[:, column] *= a
-                nominal = nominal.copy()
-                nominal[:, index] = prior[index] + (nominal[:, index] - prior[index]) * a
+                nominal[:, index] = prior + (nominal[:, index] - prior) * a
             covariance[:, column, :] *= a
             covariance[:, :, column] *= a
             covariance[:, column, column] += added

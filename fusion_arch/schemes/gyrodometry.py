@@ -72,9 +72,12 @@ class Gyrodometry(Scheme):
         parameters[:, B_GYRO] = self._standstill_bias(inputs, parameters)
         inc = step_increments(inputs, parameters, inputs.nominal_track_width_m)
         gyro_rate = inc.gyro_increment / inputs.dt[None, :]
-        disagree = np.abs(gyro_rate - inc.encoder_rate) > self.threshold
-        if self.threshold == 0:
-            disagree = np.ones_like(disagree, dtype=bool)
+        # threshold 0: the gyro on every step, also where gyro and wheels agree exactly (at rest)
+        disagree = (
+            np.abs(gyro_rate - inc.encoder_rate) > self.threshold
+            if self.threshold > 0
+            else np.ones(gyro_rate.shape, dtype=bool)
+        )
         compass_t = log.streams["compass"].t if log.has("compass") else inputs.compass_time[:0]
         return navigate_without_filter(
             self.name,
