@@ -16,8 +16,10 @@ Shapes (K runs, T navigation-grid samples, U filter updates, C compass samples):
 * ``counts``: numbers of filter updates, navigation steps, compass samples used, and so on.
 * ``timing``: wall seconds spent in ``navigation``, ``filter`` and ``total``.
 * ``flags``: reason → (K,) bool, what the scheme itself saw go wrong in a run (e.g.
-  "covariance not finite", "parameter feedback refused"); read by the divergence rule
+  "covariance not finite"); read by the divergence rule
   (``fusion_arch.metrics.divergence``).
+* ``run_counts``: name → (K,) int, events counted per run, e.g. ``parameter_bound_hits`` (a
+  parameter estimate clipped onto ``filter.parameter_bounds``; one per parameter and update).
 * decimation: with ``filter.record_every`` = N > 1 a filtering scheme keeps only every N-th
   sample of ``t`` / ``pose`` / ``degraded`` and of the per-update arrays (``update_t`` …
   ``nis_dof``), and always the last one (:class:`fusion_arch.schemes.base.Decimation`), so a long
@@ -53,6 +55,7 @@ class Estimate:
     counts: Mapping[str, int] = field(default_factory=dict)
     timing: Mapping[str, float] = field(default_factory=dict)
     flags: Mapping[str, np.ndarray] = field(default_factory=dict)
+    run_counts: Mapping[str, np.ndarray] = field(default_factory=dict)
     description: Any = None
 
     @property

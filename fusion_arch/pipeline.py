@@ -125,6 +125,9 @@ def _process_chunk(
         acc.alignment = scores.meta()
         if log.truth is None:  # a simulation keeps its truth series for the report
             acc.reference_series = reference_series(log, estimate, scores)
+    metrics["parameter_bound_hits"] = np.asarray(
+        estimate.run_counts.get("parameter_bound_hits", np.zeros(estimate.runs)), dtype=np.int64
+    )
     for stream in STREAM_COLUMNS:
         metrics[f"implausible_{stream}"] = removed[stream]
     if acc.chunks == 0:

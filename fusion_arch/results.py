@@ -33,7 +33,8 @@ from fusion_arch.truth_sampling import pose_at
 #: Version 2 added the config keys ``faults`` and ``plausibility``, the ``implausible_<stream>``
 #: counts and ``batch_cpu_s_per_sim_s``; ``cpu_s_per_sim_s`` became NaN in jobs of K > 1 runs.
 #: Version 3 added the config key ``tuning`` (what the filter assumed: conf/tuning).
-RESULTS_SCHEMA = "fusion_arch.results/3"
+#: Version 4 added ``parameter_bound_hits`` (parameter estimates clipped onto their bounds).
+RESULTS_SCHEMA = "fusion_arch.results/4"
 CONFIG_KEYS = (
     "scheme",
     "scenario",

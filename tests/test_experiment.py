@@ -221,17 +221,20 @@ def test_a_renamed_scheme_runs_and_carries_its_new_name(tmp_path: Path) -> None:
 
 def test_a_diverged_run_is_flagged_and_the_job_warns(tmp_path: Path, caplog) -> None:
     """The Jackal bag with the 2012 simulation grade's noise figures: the feedback filter's
-    innovations leave their band and its scale corrections are refused, so the run is flagged
-    and the job says so (issue 9: it used to stay silent); a healthy job does not warn."""
+    innovations leave their band and its scale estimates reach their physical bounds (clipped and
+    counted), so the run is flagged and the job says so (issue 9: it used to stay silent); a
+    healthy job does not warn, and none of its estimates touches a bound."""
     caplog.set_level("WARNING", logger="fusion_arch")
     jackal = ["dataset=jackal_test2", "scheme=indirect_feedback", "filter.rate_hz=10"]
     table = run(_compose([*jackal, f"output.dir={tmp_path / 'jackal'}"]))["results"]
-    assert table["diverged"].all() and "parameter feedback refused" in table["diverged_reason"][0]
+    assert table["diverged"].all() and "NIS > 25 per dof" in table["diverged_reason"][0]
+    assert (table["parameter_bound_hits"] > 0).all()
     warned = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
     assert any("1 of 1 run(s) diverged (" in m for m in warned), warned
     caplog.clear()
     healthy = run(_compose(["mc.runs=2", f"output.dir={tmp_path / 'corridor'}"]))["results"]
     assert not healthy["diverged"].any()
+    assert (healthy["parameter_bound_hits"] == 0).all()
     assert not [r for r in caplog.records if r.levelname == "WARNING"]
 
 

@@ -99,7 +99,7 @@ def test_results_match_the_schema_and_meta_records_threads(tmp_path: Path) -> No
     meta = json.loads((tmp_path / "meta.json").read_text())
     assert meta["threads"]["threads"] == 1 and meta["threads"]["source"] == "job.threads"
     assert meta["status"] == "complete" and "results.parquet" in meta["files"]
-    assert meta["schema"] == "fusion_arch.results/3"
+    assert meta["schema"] == "fusion_arch.results/4"
 
 
 def test_chunk_planner_uses_measured_memory_after_the_first_chunk() -> None:

@@ -15,3 +15,19 @@ sequential_update: true
 #   always the last one), so a long log's Estimate stays small; 1 keeps everything (default).
 #   Metrics are then computed on the kept samples.
 record_every: 1
+# parameter_bounds: the physical interval of each sensor-parameter estimate, correction form
+#   (corrected = (1 + s)·raw + b; track (1 + s_track)·b_nominal). After every update each
+#   estimate outside its interval is clipped onto it and counted (results: parameter_bound_hits);
+#   the intervals are far outside any calibration error (fusion_arch/nav/parameter_bounds.py says
+#   why each is what it is). [low, high] or null (unbounded); b_compass is an angle: unbounded.
+parameter_bounds:
+  s_left: [-0.5, 1.0]
+  s_right: [-0.5, 1.0]
+  s_track: [-0.5, 4.0]
+  s_gyro: [-0.5, 0.5]
+  b_gyro: [-0.5, 0.5]      # rad/s
+  s_acc_x: [-0.5, 0.5]
+  b_acc_x: [-3.5, 3.5]     # m/s²
+  s_acc_y: [-0.5, 0.5]
+  b_acc_y: [-3.5, 3.5]     # m/s²
+  b_compass: null          # rad

@@ -6,8 +6,9 @@ when any holds; the reasons are joined with "; ":
 
 * "non-finite pose": the output pose holds NaN or infinity somewhere;
 * the scheme's own flags (:attr:`~fusion_arch.estimate.Estimate.flags`): "covariance not
-  finite" (a covariance with NaN, infinity or a negative variance after some update),
-  "parameter feedback refused" (a correction that would have made a scale factor implausible);
+  finite" (a covariance with NaN, infinity or a negative variance after some update);
+  a parameter estimate clipped onto its physical bound is counted (``parameter_bound_hits``),
+  not flagged: the innovations tell whether the filter recovered;
 * "NIS > 25 per dof over 10 s": the innovations' mean NIS per degree of freedom over some
   10 s window exceeds :data:`NIS_LIMIT` (a consistent filter averages 1) — needs no truth, so it
   also flags divergence on recorded logs;

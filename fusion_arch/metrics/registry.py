@@ -8,7 +8,7 @@ metrics. Groups:
 * ``accuracy`` — trajectory errors against truth (or a reference) at the estimate's times;
 * ``consistency`` — NEES / NIS and the compass decisions scored against the disturbance flags;
 * ``parameters`` — estimated minus true sensor parameters at the end of the run;
-* ``status`` — divergence flag and reason;
+* ``status`` — divergence flag and reason, parameter estimates clipped onto their bounds;
 * ``inputs`` — readings the plausibility step removed (:mod:`fusion_arch.plausibility`);
 * ``cost`` — measured CPU time and the modelled flop count (one value per job, repeated per row).
 """
@@ -21,6 +21,7 @@ from fusion_arch.log import STREAM_COLUMNS
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 
 __all__ = [
+    "BOUND_METRICS",
     "COST_METRICS",
     "GROUPS",
     "METRICS",
@@ -203,6 +204,20 @@ _SCORES: tuple[Metric, ...] = (
     ),
 )
 
+#: Parameter estimates the filtering loop clipped onto their physical bounds.
+BOUND_METRICS: tuple[Metric, ...] = (
+    Metric(
+        "parameter_bound_hits",
+        "clips",
+        "parameter estimates clipped onto their physical bounds",
+        "bound hits",
+        "status",
+        "int64",
+        "per run: parameter estimates clipped onto filter.parameter_bounds, one per parameter and"
+        " filter update (fusion_arch.nav.parameter_bounds); 0 for schemes without a filter",
+    ),
+)
+
 #: Readings removed by the plausibility step, one column per stream.
 PLAUSIBILITY_METRICS: tuple[Metric, ...] = tuple(
     Metric(
@@ -248,7 +263,7 @@ COST_METRICS: tuple[Metric, ...] = (
 #: What compute_metrics / reference_metrics return, in results-table order.
 SCORE_METRICS: tuple[Metric, ...] = _SCORES
 #: Every metric that has one value per run (scores, status, plausibility counts).
-PER_RUN_METRICS: tuple[Metric, ...] = (*_SCORES, *PLAUSIBILITY_METRICS)
+PER_RUN_METRICS: tuple[Metric, ...] = (*_SCORES, *BOUND_METRICS, *PLAUSIBILITY_METRICS)
 #: Every metric column of results.parquet, in order.
 METRICS: tuple[Metric, ...] = (*PER_RUN_METRICS, *COST_METRICS)
 

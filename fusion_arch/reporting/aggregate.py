@@ -38,6 +38,7 @@ __all__ = [
     "CONFIG_KEYS",
     "COST_METRICS",
     "GROUP_KEYS",
+    "COUNT_METRICS",
     "INPUT_METRICS",
     "MAIN_METRICS",
     "PARAMETER_METRICS",
@@ -78,6 +79,10 @@ MAIN_METRICS: tuple[str, ...] = tuple(
 PARAMETER_METRICS: tuple[str, ...] = tuple(m.name for m in metrics_in("parameters"))
 #: Readings removed by the plausibility step (summary.csv only).
 INPUT_METRICS: tuple[str, ...] = tuple(m.name for m in metrics_in("inputs"))
+#: The numeric status counts (parameter estimates clipped onto their bounds).
+COUNT_METRICS: tuple[str, ...] = tuple(
+    m.name for m in metrics_in("status") if m.dtype in ("int64", "float64")
+)
 
 RESULTS_FILE = "results.parquet"
 META_FILE = "meta.json"
@@ -330,7 +335,7 @@ def _normalise(frame: pd.DataFrame, notes: list[str]) -> pd.DataFrame:
             frame[key] = LEGACY_KEY_VALUES.get(key, "unknown")
         frame[key] = frame[key].fillna(LEGACY_KEY_VALUES.get(key, "unknown")).astype(str)
     frame["filter_rate_hz"] = pd.to_numeric(frame["filter_rate_hz"], errors="coerce").astype(float)
-    numeric = (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS)
+    numeric = (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS, *COUNT_METRICS)
     absent = [m for m in numeric if m not in frame]
     for metric in absent:
         frame[metric] = np.nan
@@ -507,7 +512,7 @@ def summarize(sweep: Sweep, metrics: Sequence[str] | None = None) -> pd.DataFram
     metrics = (
         tuple(metrics)
         if metrics is not None
-        else (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS)
+        else (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS, *COUNT_METRICS)
     )
     keys = list(sweep.group_keys)
     rows: list[dict[str, Any]] = []

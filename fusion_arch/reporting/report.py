@@ -165,8 +165,12 @@ def _metric_table(
     return Table(header, body, caption=caption, align_right_from=1)
 
 
-def _diverged_cell(row: pd.Series) -> list[str]:
-    return [f"{100 * float(row['diverged_fraction']):.0f} %"]
+def _status_cells(row: pd.Series) -> list[str]:
+    """Diverged fraction, and the mean number of parameter estimates clipped onto their bounds."""
+    return [
+        f"{100 * float(row['diverged_fraction']):.0f} %",
+        format_number(row.get("parameter_bound_hits_mean", math.nan)),
+    ]
 
 
 def _paper_table(sweep: Sweep) -> Table | None:
@@ -342,8 +346,8 @@ def _document(
                 CONSISTENCY_COLUMNS,
                 f"Consistency and compass gating — {label}",
                 with_runs=False,
-                extra=_diverged_cell,
-                extra_header=["diverged"],
+                extra=_status_cells,
+                extra_header=["diverged", "bound hits per run"],
             ),
             _metric_table(
                 rows, COST_COLUMNS, f"Compute cost (over jobs) — {label}", with_runs=False

@@ -29,6 +29,8 @@ navigation steps, :func:`~fusion_arch.nav.preintegration.filter_blocks`):
 3. measure — every declared :class:`~fusion_arch.models.base.MeasurementModel` gives its rows;
 4. gate — the compass rows, by name (:mod:`fusion_arch.filters.gating`);
 5. update — one kernel update (sequential or joint, ``filter.sequential_update``);
+   the parameter estimates are then projected onto their physical intervals
+   (``filter.parameter_bounds``, :mod:`fusion_arch.nav.parameter_bounds`), each clip counted;
 6. ``correct`` — what the estimate does to the navigation and the output (feedback, feed-forward,
    pose advance); the record of the update follows.
 
@@ -48,7 +50,7 @@ from __future__ import annotations
 import abc
 import functools
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -69,6 +71,7 @@ from fusion_arch.models.base import (
     MeasurementRows,
     StateLayout,
 )
+from fusion_arch.nav.parameter_bounds import ParameterBounds
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 from fusion_arch.nav.preintegration import NavInputs, filter_blocks, preintegrate
 from fusion_arch.tuning import Tuning
@@ -83,14 +86,16 @@ class SchemeError(SchemeInputError):
 
 @dataclass(frozen=True)
 class FilterSettings:
-    """The filter's iteration rate [Hz], its kernel backend, the update form, and the output
-    decimation ``record_every``: the Estimate keeps every N-th sample of the output track and of
-    the per-update records, and always the last one (1: everything; see :class:`Decimation`)."""
+    """The filter's iteration rate [Hz], its kernel backend, the update form, the output
+    decimation ``record_every`` (the Estimate keeps every N-th sample of the output track and of
+    the per-update records, and always the last one; 1: everything; see :class:`Decimation`) and
+    the physical ``parameter_bounds`` every parameter estimate is projected onto."""
 
     rate_hz: float
     backend: KalmanBackend
     sequential_update: bool = True
     record_every: int = 1
+    parameter_bounds: ParameterBounds = field(default_factory=ParameterBounds.physical)
 
     @classmethod
     def from_config(
@@ -99,6 +104,7 @@ class FilterSettings:
         backend: str = "numpy",
         sequential_update: bool = True,
         record_every: int = 1,
+        parameter_bounds: Mapping[str, Any] | None = None,
     ) -> FilterSettings:
         rate = float(rate_hz)
         if not (np.isfinite(rate) and rate > 0):
@@ -107,11 +113,16 @@ class FilterSettings:
             raise SchemeError(
                 f"filter.record_every must be a whole number >= 1, got {record_every!r}"
             )
+        try:
+            bounds = ParameterBounds.from_mapping(parameter_bounds)
+        except ValueError as exc:
+            raise SchemeError(str(exc)) from exc
         return cls(
             rate_hz=rate,
             backend=make_backend(str(backend)),
             sequential_update=bool(sequential_update),
             record_every=int(record_every),
+            parameter_bounds=bounds,
         )
 
 
@@ -482,6 +493,8 @@ class FilteringScheme(Scheme):
         clock = _Clock()
         healthy = np.ones(inputs.runs, dtype=bool)
         gauss_markov = self._gauss_markov_columns()
+        bounded = self._bounded_columns()
+        bound_hits = np.zeros(inputs.runs, dtype=np.int64)
         for m, steps in enumerate(blocks):
             interval = Interval(m, steps, inputs.block(steps.start, steps.stop))
             with clock("navigation"):
@@ -504,6 +517,8 @@ class FilteringScheme(Scheme):
                 result = self._update(belief, rows)
                 belief.mean, belief.covariance = result.mean, result.covariance
                 healthy &= _finite_belief(belief)
+                if bounded is not None:
+                    bound_hits += self._project_parameters(belief, *bounded)
                 self.correct(belief, interval, context, output)
                 if record.keeps(m):
                     parameters, variances = self.output_parameters(belief)
@@ -535,26 +550,78 @@ class FilteringScheme(Scheme):
                 "filter_updates": int(update_t.size),
                 "navigation_steps": int(output_times.size),
                 "compass_used": int(decisions.accepted.sum()),
+                "parameter_bound_hits": int(bound_hits.sum()),
             },
             timing=clock.seconds,
             flags={"covariance not finite": ~healthy},
+            run_counts={"parameter_bound_hits": bound_hits},
         )
         return self.finish(belief, estimate)
 
+    def _parameter_column(self, name: str) -> int | None:
+        """State column of a sensor parameter (``name`` in a total state, ``d<name>`` in an
+        error state), None if the state does not hold it."""
+        for state_name in (name, f"d{name}"):
+            if self.layout.has(state_name):
+                return int(self.layout.indices((state_name,))[0])
+        return None
+
     def _gauss_markov_columns(self) -> list[tuple[int, int, float, float, float]]:
         """(parameter index, state column, q, T, prior mean μ) of the tuning's Gauss–Markov
-        parameters the state holds (as ``name`` in a total state, ``d<name>`` in an error
-        state)."""
+        parameters the state holds."""
         prior = self.tuning.prior_mean(1)[0]
         out = []
         for name, (q, correlation_s) in self.tuning.gauss_markov().items():
-            for state_name in (name, f"d{name}"):
-                if self.layout.has(state_name):
-                    column = int(self.layout.indices((state_name,))[0])
-                    index = PARAMETER_NAMES.index(name)
-                    out.append((index, column, q, correlation_s, float(prior[index])))
-                    break
+            column = self._parameter_column(name)
+            if column is not None:
+                index = PARAMETER_NAMES.index(name)
+                out.append((index, column, q, correlation_s, float(prior[index])))
         return out
+
+    def _bounded_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(parameter indices, state columns) of the bounded parameters the state holds; None
+        if there are none. Raises SchemeError if the tuning's prior mean of one lies outside its
+        bound (the projection would otherwise move it at the first update)."""
+        bounds = self.filter_settings.parameter_bounds
+        prior = self.tuning.prior_mean(1)[0]
+        indices, columns = [], []
+        for index, name in enumerate(PARAMETER_NAMES):
+            column = self._parameter_column(name)
+            low, high = bounds.interval(name)
+            if column is None or (low == -np.inf and high == np.inf):
+                continue
+            if not low <= prior[index] <= high:
+                raise SchemeError(
+                    f"the tuning's prior mean of {name}, {prior[index]:.6g}, lies outside"
+                    f" filter.parameter_bounds.{name} [{low:g}, {high:g}]; allowed: a prior"
+                    f" inside the bound, or filter.parameter_bounds.{name}=[low,high] around it"
+                )
+            indices.append(index)
+            columns.append(column)
+        if not indices:
+            return None
+        return np.array(indices, dtype=np.intp), np.array(columns, dtype=np.intp)
+
+    def _project_parameters(
+        self, belief: Belief, indices: np.ndarray, columns: np.ndarray
+    ) -> np.ndarray:
+        """Clip the parameter estimates onto ``filter.parameter_bounds``
+        (:mod:`fusion_arch.nav.parameter_bounds`: estimate projection, covariance unchanged); the
+        estimate is the state itself in a direct filter, the nominal parameters plus the error
+        state in an indirect one. Returns (K,) the number of clipped parameters per run."""
+        bounds = self.filter_settings.parameter_bounds
+        nominal = belief.extra.get("parameters") if self.kind == "indirect" else None
+        offset = 0.0 if nominal is None else nominal[:, indices]
+        values = belief.mean[:, columns] + offset
+        outside = bounds.outside(values, indices)
+        if not outside.any():
+            return np.zeros(values.shape[0], dtype=np.int64)
+        mean = belief.mean.copy()
+        mean[:, columns] = np.where(
+            outside, bounds.project(values, indices) - offset, mean[:, columns]
+        )
+        belief.mean = mean
+        return np.count_nonzero(outside, axis=1).astype(np.int64)
 
     def _gauss_markov_step(
         self,

@@ -25,12 +25,10 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
 
-from fusion_arch.estimate import Estimate
 from fusion_arch.gating import CompassGate
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import low_pass
@@ -117,7 +115,6 @@ class IndirectScheme(FilteringScheme):
                 "state": initial_state(log.initial_pose, k),
                 "parameters": self.tuning.prior_mean(k),
                 "nominal_track_width_m": inputs.nominal_track_width_m,
-                "rejected": np.zeros(k, dtype=bool),
                 "previous_rate": np.zeros(k),
             },
         )
@@ -173,17 +170,6 @@ class IndirectScheme(FilteringScheme):
 
     def parameter_variances(self, belief: Belief) -> np.ndarray:
         return np.diagonal(belief.covariance, axis1=1, axis2=2)[:, PARAMETER_COLUMNS]
-
-    def finish(self, belief: Belief, estimate: Estimate) -> Estimate:
-        rejected = belief.extra["rejected"]
-        return replace(
-            estimate,
-            counts={
-                **estimate.counts,
-                "runs_with_parameter_feedback_rejected": int(rejected.sum()),
-            },
-            flags={**estimate.flags, "parameter feedback refused": rejected.copy()},
-        )
 
 
 def _smoothed_gyro_rate(trajectory: NavTrajectory, previous: np.ndarray) -> np.ndarray:

@@ -6,11 +6,10 @@ are fed back (pose corrected, parameters compensated) and the error state is res
 :mod:`fusion_arch.schemes.indirect` for the loop and :mod:`fusion_arch.models.error_state` for
 the models.
 
-A parameter correction that would make any scale factor 1 + s smaller than
-:data:`MIN_SCALE_FACTOR` (a sensor reading halved — far outside any calibration error; seen on
-the skid-steer Jackal log, whose odometry overstates turns ~7×) is not applied for that run; the
-pose correction is. From then on the run is flagged degraded and
-``counts["runs_with_parameter_feedback_rejected"]`` counts it.
+Parameter estimates stay inside their physical bounds (``filter.parameter_bounds``): the one
+filtering loop clips them before the feedback (:mod:`fusion_arch.nav.parameter_bounds`; on the
+skid-steer Jackal log with the 2012 grade's noise figures the scale corrections reached a wheel
+reading halved, now clipped and counted in ``parameter_bound_hits``).
 """
 
 from __future__ import annotations
@@ -20,14 +19,10 @@ import numpy as np
 from fusion_arch.angles import wrap_angle
 from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext
 from fusion_arch.nav.navigation import THETA
-from fusion_arch.nav.parameters import SCALE_INDICES
 from fusion_arch.schemes.base import Belief, Interval, Output
 from fusion_arch.schemes.indirect import CORRECTED_COLUMNS, PARAMETER_COLUMNS, IndirectScheme
 
 NAVIGATION_COLUMNS = ERROR_STATE.group("navigation")
-
-#: Smallest scale factor 1 + s a parameter feedback may produce (see the module docstring).
-MIN_SCALE_FACTOR = 0.5
 
 
 class IndirectFeedback(IndirectScheme):
@@ -37,19 +32,14 @@ class IndirectFeedback(IndirectScheme):
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
     ) -> None:
         steps, trajectory = interval.steps, context.trajectory
-        parameters = belief.extra["parameters"]
-        corrected = parameters + belief.mean[:, PARAMETER_COLUMNS]
+        belief.extra["parameters"] = belief.extra["parameters"] + belief.mean[:, PARAMETER_COLUMNS]
         state = self.retract(trajectory.final_state, belief.mean)
-        implausible = np.any(1.0 + corrected[:, SCALE_INDICES] < MIN_SCALE_FACTOR, axis=1)
-        rejected = belief.extra["rejected"] | implausible
-        belief.extra["rejected"] = rejected
-        belief.extra["parameters"] = np.where(implausible[:, None], parameters, corrected)
         belief.extra["state"] = state
         belief.mean = belief.mean.copy()
         belief.mean[:, CORRECTED_COLUMNS] = 0.0  # fed back; the count phases keep their estimate
         output.pose[:, steps] = trajectory.states[..., :3]
         output.pose[:, steps.stop - 1] = state[:, :3]
-        output.degraded[:, steps] = trajectory.degraded | rejected[:, None]
+        output.degraded[:, steps] = trajectory.degraded
 
     def retract(self, state: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The corrected navigation state, true ≈ navigation + δ̂ (heading wrapped)."""

@@ -90,9 +90,9 @@ def test_reasons_are_joined_when_several_hold():
     pose[0, 50:, 1] += 2.0
     cov = np.broadcast_to(np.eye(3) * 1e-6, (1, 1, 3, 3)).copy()
     estimate = estimate_of(t, pose, update_t=t[[100]], pose_covariance=cov)
-    flags = {"parameter feedback refused": np.array([True])}
+    flags = {"covariance not finite": np.array([True])}
     frame = compute_metrics(log, replace(estimate, flags=flags))
-    assert frame.diverged_reason[0] == "parameter feedback refused; NEES > 75 over 10 s"
+    assert frame.diverged_reason[0] == "covariance not finite; NEES > 75 over 10 s"
     assert bool(frame.final_err_exceeds_limit[0])
 
 
