@@ -32,6 +32,16 @@ Methods (T: a stream's median sample period [s]):
   a_odo = dv/dt (forward) or v·ω (lateral, a robot that does not slide sideways) is a velocity
   error whose structure function (as for the compass below) sizes the accelerometer-bias random
   walk; without standstill, its mean slope is the bias prior's mean.
+* **Accelerometer noise while moving.** A robot's wheels and motors shake its accelerometer only
+  while it drives, so standstill segments understate the noise a filter meets. The lateral
+  residual r = a_y − v·ω (the centripetal acceleration of a robot that does not slide sideways:
+  v from the wheels, ω the bias-corrected gyro, both interpolated to the accelerometer's times)
+  over the samples where the robot moves, about its median (the bias and a lever arm's offset),
+  has the std σ_m of the white per-sample noise the filter must assume there (slip and a lever
+  arm add to it, as they add to the filter's residuals); the accelerometer's per-sample noise is
+  the larger of σ_m and the stationary figure, on both axes (one noise figure per sensor). It is
+  the variance, not a robust spread, because vibration is not a rare outlier: a Kalman filter
+  weighs by variance. In simulation (no vibration) σ_m is within 10 % of the grade's white noise.
 * **Robust per-sample noise.** For white noise of std σ the second difference
   x[i+1] − 2x[i] + x[i−1] has std √6·σ; the signal's own second difference is small at the
   sensor rate. σ = 1.4826·MAD / √6 (MAD: median absolute deviation, Rousseeuw & Croux, JASA
@@ -444,12 +454,16 @@ def identify_tuning(
                 bias_stds.append(s.fallback_accel_bias_std_m_per_s2)
             per_axis_n.append(n)
             per_axis_k.append(k)
+        moving_std = _accel_moving_std(log, gyro_bias, s) if log.has("encoders") else float("nan")
+        figures["accel_moving_std_m_per_s2"] = moving_std
+        moving_n = moving_std * np.sqrt(period)  # its white density [m/s/√s]
         if log.has("encoders"):
             # slopes, vibration and bias wander the white noise does not show: the disagreement
             # with the odometry's acceleration (forward: dv/dt; lateral: v·ω of a robot that does
             # not slide sideways)
             for axis in range(2):
-                offset, q, tau = _accel_vs_odometry(log, axis, gyro_bias, per_axis_n[axis])
+                white = max(per_axis_n[axis], moving_n if np.isfinite(moving_n) else 0.0)
+                offset, q, tau = _accel_vs_odometry(log, axis, gyro_bias, white)
                 per_axis_k[axis] = max(per_axis_k[axis], q)
                 label = "xy"[axis]
                 figures[f"accel_{label}_walk_m_per_s2_per_sqrt_s"] = per_axis_k[axis]
@@ -469,7 +483,13 @@ def identify_tuning(
             if pieces
             else "no stationary segment: larger of the second-difference noise and the fallback"
         )
-        vrw = max(per_axis_n)
+        if np.isfinite(moving_n) and moving_n > max(per_axis_n):
+            notes["accel_vrw_m_per_s_per_sqrt_s"] = (
+                "std of the lateral residual a_y − v·ω while moving (larger than the "
+                + notes["accel_vrw_m_per_s_per_sqrt_s"].lower()
+                + ")"
+            )
+        vrw = max(max(per_axis_n), moving_n if np.isfinite(moving_n) else 0.0)
         noise["accelerometer"] = _white_spec(
             period, [vrw / np.sqrt(period)] * 2, [max(per_axis_k)] * 2
         )
@@ -724,6 +744,34 @@ def _accel_vs_odometry(
     detrended = d - offset * (ta - ta[0])
     q, tau = structure_walk(ta, detrended, 0.0, vrw**2)
     return offset, q, tau
+
+
+def _accel_moving_std(
+    log: SensorLog, gyro_bias: float, s: IdentificationSettings, min_samples: int = 50
+) -> float:
+    """Std [m/s²] of the lateral residual a_y − v·ω about its median over the samples where the
+    robot moves (module doc); NaN without a gyro or with fewer than ``min_samples`` of them."""
+    if not log.has("gyro"):
+        return float("nan")
+    acc, enc, gyro = log.streams["accelerometer"], log.streams["encoders"], log.streams["gyro"]
+    ta = np.asarray(acc.t, dtype=float)
+    v = np.asarray(enc.values[0], dtype=float)
+    ok_e = np.all(np.isfinite(v), axis=1)
+    rate = np.asarray(gyro.values[0, :, 0], dtype=float)
+    ok_g = np.isfinite(rate)
+    if np.count_nonzero(ok_e) < 2 or np.count_nonzero(ok_g) < 2:
+        return float("nan")
+    inside = (ta >= max(enc.t[ok_e][0], gyro.t[ok_g][0])) & (
+        ta <= min(enc.t[ok_e][-1], gyro.t[ok_g][-1])
+    )
+    forward = np.interp(ta, enc.t[ok_e], 0.5 * (v[ok_e, 0] + v[ok_e, 1]))
+    omega = np.interp(ta, gyro.t[ok_g], rate[ok_g]) - gyro_bias
+    residual = np.asarray(acc.values[0, :, 1], dtype=float) - forward * omega
+    use = inside & np.isfinite(residual) & (np.abs(forward) >= s.stationary_speed_m_per_s)
+    if np.count_nonzero(use) < min_samples:
+        return float("nan")
+    r = residual[use]
+    return float(np.sqrt(np.mean((r - np.median(r)) ** 2)))
 
 
 def _compass_vs_gyro(

@@ -101,6 +101,34 @@ def test_biases_recovered_within_their_stated_prior(grade: str) -> None:
         assert prior.std < _sensors(grade).parameter_priors()[name].std, name
 
 
+def test_vibration_while_moving_is_accelerometer_noise() -> None:
+    """White vibration of 0.2 m/s² added to both accelerometer axes while the robot moves (a
+    real robot's motors and wheels; the stops stay quiet): the standstill Allan figure cannot see
+    it, the lateral residual a_y − v·ω does, and the identified per-sample noise is the total
+    √(σ² + 0.2²) within 15 % (the grade's σ alone is 20× smaller)."""
+    log = _log("mems_modern")
+    acc = log.streams["accelerometer"]
+    moving = np.interp(acc.t, log.truth.t, np.abs(log.truth.v)) > 1e-6
+    rng = np.random.default_rng(5)
+    values = acc.values.copy()
+    values[:, moving] += rng.normal(0.0, 0.2, size=values[:, moving].shape)
+    shaken = SensorLog(
+        streams={
+            **log.streams,
+            "accelerometer": type(acc)(t=acc.t, values=values, attrs=acc.attrs),
+        },
+        initial_pose=log.initial_pose,
+        nominal_track_width_m=log.nominal_track_width_m,
+    )
+    quiet = identify_tuning(log).tuning.noise["accelerometer"].per_sample_std
+    identified = identify_tuning(shaken)
+    std = identified.tuning.noise["accelerometer"].per_sample_std
+    grade = float(quiet[0])
+    assert grade < 0.2 / 10
+    np.testing.assert_allclose(std, np.hypot(grade, 0.2), rtol=0.15)
+    assert identified.figures["accel_moving_std_m_per_s2"] == pytest.approx(float(std[0]))
+
+
 def test_white_encoder_noise_recovered() -> None:
     tuning = _identified("mems_2012_white_encoders").tuning
     assert tuning.encoder_speed_std == pytest.approx(0.008, rel=0.15)  # m/s, the grade's figure
