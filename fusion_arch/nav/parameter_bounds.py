@@ -32,12 +32,13 @@ s_track        [−0.5, 4.0]         a differential drive's contact lines are no
 s_gyro, s_acc  [−0.5, 0.5]         MEMS scale errors are ±1–3 % (MPU-6050 product spec: ±3 %)
 b_gyro         [−0.5, 0.5] rad/s   ≈ ±29 °/s, beyond the MPU-6050's ±20 °/s initial zero-rate
                                    offset
-b_acc_x/y      [−3.5, 3.5] m/s²    a 0.1 g offset plus gravity along a 20° slope, which the
+b_acc_x/y      [−3.5, 3.5] m/s²    a 0.1 g offset plus gravity along a 15° slope, which the
                                    planar model leaves to this bias
 b_compass      unbounded           an angle: mounting, declination and the map frame's offset
 =============  ==================  ===========================================================
 
-``filter.parameter_bounds.<name>=[low,high]`` (or ``null``: unbounded) changes one entry.
+``filter.parameter_bounds.<name>=[low,high]`` (or ``null``: unbounded) changes one entry; a scale
+factor keeps low > −1 (its factor 1 + s must stay positive, so it cannot be unbounded below).
 """
 
 from __future__ import annotations
@@ -49,7 +50,12 @@ from typing import Any
 
 import numpy as np
 
-from fusion_arch.nav.parameters import N_PARAMETERS, PARAMETER_INDEX, PARAMETER_NAMES
+from fusion_arch.nav.parameters import (
+    N_PARAMETERS,
+    PARAMETER_INDEX,
+    PARAMETER_NAMES,
+    SCALE_INDICES,
+)
 
 __all__ = ["DEFAULT_PARAMETER_BOUNDS", "ParameterBounds"]
 
@@ -67,7 +73,7 @@ DEFAULT_PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ParameterBounds:
     """``lower`` and ``upper`` (10,) in :data:`PARAMETER_NAMES` order (±inf: unbounded)."""
 
@@ -84,7 +90,7 @@ class ParameterBounds:
         """The defaults with the entries of ``values`` (name → [low, high] or None) replaced.
 
         Raises ValueError naming the entry for an unknown name, a value that is not two numbers,
-        or low ≥ high."""
+        low ≥ high, or a scale factor without low > −1."""
         lower = np.full(N_PARAMETERS, -np.inf)
         upper = np.full(N_PARAMETERS, np.inf)
         merged: dict[str, Any] = dict(DEFAULT_PARAMETER_BOUNDS)
@@ -95,9 +101,16 @@ class ParameterBounds:
                     f"filter.parameter_bounds.{name}: unknown sensor parameter; allowed:"
                     f" {', '.join(PARAMETER_NAMES)}"
                 )
-            if value is None:
+            scale = PARAMETER_INDEX[name] in SCALE_INDICES
+            if value is None and not scale:
                 continue
-            low, high = _interval(name, value)
+            low, high = (-np.inf, np.inf) if value is None else _interval(name, value)
+            if scale and not low > -1.0:
+                raise ValueError(
+                    f"filter.parameter_bounds.{name}: a scale factor needs low > -1 (its factor"
+                    f" 1 + s must stay positive), got {value!r}; allowed: [low, high] with"
+                    " -1 < low < high"
+                )
             lower[PARAMETER_INDEX[name]], upper[PARAMETER_INDEX[name]] = low, high
         return cls(lower=lower, upper=upper)
 
@@ -127,7 +140,7 @@ def _interval(name: str, value: Any) -> tuple[float, float]:
     )
     if not numbers:
         raise ValueError(
-            f"filter.parameter_bounds.{name} must be [low, high] (two numbers, ±.inf allowed) or"
+            f"filter.parameter_bounds.{name} must be [low, high] (two numbers; inf allowed) or"
             f" null, got {value!r}"
         )
     low, high = float(pair[0]), float(pair[1])

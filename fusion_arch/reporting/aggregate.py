@@ -37,8 +37,8 @@ from fusion_arch.sweep import JobRecord, job_records
 __all__ = [
     "CONFIG_KEYS",
     "COST_METRICS",
-    "GROUP_KEYS",
     "COUNT_METRICS",
+    "GROUP_KEYS",
     "INPUT_METRICS",
     "MAIN_METRICS",
     "PARAMETER_METRICS",

@@ -106,6 +106,8 @@ class FilterSettings:
         record_every: int = 1,
         parameter_bounds: Mapping[str, Any] | None = None,
     ) -> FilterSettings:
+        """``parameter_bounds``: name → [low, high] or null replacing the defaults
+        (:class:`ParameterBounds`); None (not given) keeps them all."""
         rate = float(rate_hz)
         if not (np.isfinite(rate) and rate > 0):
             raise SchemeError(f"filter.rate_hz must be a positive number of hertz, got {rate_hz!r}")

@@ -15,7 +15,10 @@ from fusion_arch.schemes.base import FilterSettings, SchemeError
 from fusion_arch.tuning import matched_tuning
 
 B_GYRO = PARAMETER_NAMES.index("b_gyro")
-UNBOUNDED = dict.fromkeys(PARAMETER_NAMES)
+#: every bound dropped: biases unbounded, scale factors only kept above −1 (1 + s > 0)
+UNBOUNDED = {
+    name: ([-1.0 + 1e-12, np.inf] if name.startswith("s_") else None) for name in PARAMETER_NAMES
+}
 
 
 def _scheme(name: str, bounds: dict | None, sensors: str = "mems_2012", rate_hz: float = 10.0):
@@ -41,9 +44,9 @@ def test_the_defaults_are_the_configured_ones_and_an_entry_can_be_replaced_or_re
     assert default.interval("b_compass") == (-np.inf, np.inf)
     for name, interval in DEFAULT_PARAMETER_BOUNDS.items():
         assert default.interval(name) == interval
-    changed = ParameterBounds.from_mapping({"b_gyro": [-0.1, 0.2], "s_track": None})
+    changed = ParameterBounds.from_mapping({"b_gyro": [-0.1, 0.2], "b_acc_x": None})
     assert changed.interval("b_gyro") == (-0.1, 0.2)
-    assert changed.interval("s_track") == (-np.inf, np.inf)
+    assert changed.interval("b_acc_x") == (-np.inf, np.inf)
     assert changed.interval("s_left") == DEFAULT_PARAMETER_BOUNDS["s_left"]
 
 
@@ -55,12 +58,22 @@ def test_the_defaults_are_the_configured_ones_and_an_entry_can_be_replaced_or_re
         ({"b_gyro": [0.1]}, "filter.parameter_bounds.b_gyro must be [low, high]"),
         ({"b_gyro": ["a", "b"]}, "filter.parameter_bounds.b_gyro must be [low, high]"),
         ({"b_gyro": [0.1, -0.1]}, "filter.parameter_bounds.b_gyro needs low < high"),
+        ({"s_left": None}, "filter.parameter_bounds.s_left: a scale factor needs low > -1"),
+        ({"s_gyro": [-1.0, 0.5]}, "filter.parameter_bounds.s_gyro: a scale factor needs low > -1"),
     ],
 )
 def test_a_bad_bound_is_refused_in_one_line(bounds: dict, message: str) -> None:
     with pytest.raises(SchemeError) as caught:
         FilterSettings.from_config(10.0, parameter_bounds=bounds)
     assert str(caught.value).startswith(message) and "\n" not in str(caught.value)
+
+
+def test_the_whole_bounds_node_set_to_null_is_refused_in_one_line(tmp_path) -> None:
+    from cli_support import fusion_arch
+
+    result = fusion_arch("filter.parameter_bounds=null", f"output.dir={tmp_path}")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "filter.parameter_bounds=null would not say which bounds to drop" in result.stderr
 
 
 def test_a_prior_outside_its_bound_is_refused_before_the_first_update() -> None:
