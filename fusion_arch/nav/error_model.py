@@ -508,8 +508,46 @@ def block_error_model(
     noise: ErrorStateNoise,
     nominal_track_width_m: float | None = None,
 ) -> BlockTransition:
-    """Φ and Q_d of the block a :func:`~fusion_arch.nav.navigation.propagate` call ran."""
-    return accumulate(step_jacobians(trajectory, nominal_track_width_m), noise)
+    """Φ and Q_d of the block a :func:`~fusion_arch.nav.navigation.propagate` call ran.
+
+    Computed by the compiled loop :func:`fusion_arch.nav.compiled.block_transition`; the numpy
+    route ``accumulate(step_jacobians(trajectory), noise)`` is its reference (equal to round-off,
+    ``tests/nav/test_compiled_error_model.py``). ``nominal_track_width_m`` is not needed: the
+    trajectory's increments hold the track width."""
+    from fusion_arch.nav.compiled import block_transition  # numba: loaded on first use
+
+    inputs, inc = trajectory.inputs, trajectory.increments
+    variances = noise.step_variances(inputs.dt)
+    f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    i8 = lambda a: np.ascontiguousarray(a, dtype=np.int8)  # noqa: E731
+    raw = np.stack(
+        [
+            inputs.encoder_left,
+            inputs.encoder_right,
+            inputs.gyro_integral,
+            inputs.accel_x_integral,
+            inputs.accel_y_integral,
+        ],
+        axis=-1,
+    )
+    phi, q = block_transition(
+        f64(trajectory.previous_states),
+        f64(trajectory.speed),
+        f64(inputs.dt),
+        f64(inc.heading_increment),
+        i8(inc.heading_source),
+        i8(inc.speed_source),
+        i8(inc.ins_source),
+        f64(inc.encoder_speed),
+        f64(inc.encoder_rate),
+        f64(inc.accel_increment),
+        f64(raw),
+        f64(trajectory.parameters),
+        f64(inc.track_width),
+        f64(np.sqrt(variances[:, :N_NAV])),
+        f64(variances[:, _PARAM]),
+    )
+    return BlockTransition(transition=phi, process_noise=q)
 
 
 #: Linearisation points of :func:`velocity_difference`'s Jacobian (see there).

@@ -1,0 +1,53 @@
+"""The compiled block error model (fusion_arch/nav/compiled.py) equals its numpy reference,
+``accumulate(step_jacobians(...))`` — itself checked against finite differences and the naive
+full products in test_nav_error_model.py — in every navigation mode."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from nav_test_support import random_inputs, random_parameters, random_states
+
+from fusion_arch.nav.error_model import (
+    ErrorStateNoise,
+    accumulate,
+    block_error_model,
+    step_jacobians,
+)
+from fusion_arch.nav.navigation import propagate
+
+RUNS = 6
+NOISE = ErrorStateNoise.from_random_walks(
+    encoder_speed_std=0.01,
+    gyro_noise_density=1e-3,
+    accel_noise_density=2e-3,
+    s_left=1e-4,
+    b_gyro=1e-5,
+    b_acc_x=3e-4,
+    b_compass=1e-3,
+)
+
+
+@pytest.mark.parametrize("walks", [True, False])
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (10, False), (25, True), (100, True)])
+def test_compiled_block_model_equals_the_numpy_route(steps: int, modes: bool, walks: bool) -> None:
+    """Random blocks; with ``modes`` some steps lose the gyro, the encoders or the
+    accelerometer (every heading, speed and INS fallback of the navigation)."""
+    noise = NOISE if walks else replace(NOISE, parameter_random_walk=np.zeros(10))
+    inputs = random_inputs(RUNS, steps, seed=51 + steps, modes=modes)
+    trajectory = propagate(random_states(RUNS, seed=52), inputs, random_parameters(RUNS, seed=53))
+    if modes:
+        inc = trajectory.increments
+        assert {0, 1, 2} <= set(np.unique(inc.heading_source))
+        assert {0, 1} <= set(np.unique(inc.speed_source))
+        assert {0, 1, 2} <= set(np.unique(inc.ins_source))
+    reference = accumulate(step_jacobians(trajectory), noise)
+    compiled = block_error_model(trajectory, noise)
+    for got, want in (
+        (compiled.transition, reference.transition),
+        (compiled.process_noise, reference.process_noise),
+    ):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.max(np.abs(want)))
+    np.testing.assert_array_equal(compiled.process_noise, compiled.process_noise.transpose(0, 2, 1))
