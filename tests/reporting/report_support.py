@@ -102,6 +102,7 @@ def results_frame(
         frame[metric.name] = np.zeros(runs, dtype=np.int64)
     frame["diverged"] = False
     frame["diverged_reason"] = ""
+    frame["parameter_bound_hits"] = np.zeros(runs, dtype=np.int64)
     frame["cpu_s_per_sim_s"] = (1e-4 if not has_filter else 1e-3 * rate) * (1 + seed / 100)
     frame["batch_cpu_s_per_sim_s"] = frame["cpu_s_per_sim_s"] / 10
     frame["flops_per_sim_s"] = 1e4 if not has_filter else 2e5 * rate

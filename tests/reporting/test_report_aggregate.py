@@ -13,6 +13,7 @@ from scipy.stats import t as student_t
 
 from fusion_arch.reporting.aggregate import (
     COST_METRICS,
+    COUNT_METRICS,
     GROUP_KEYS,
     INPUT_METRICS,
     MAIN_METRICS,
@@ -92,7 +93,7 @@ def test_summary_columns(tmp_path: Path) -> None:
     write_sweep(tmp_path)
     summary = summarize(load_sweep(tmp_path))
     expected = [*GROUP_KEYS, "n_runs", "n_jobs", "diverged_fraction"]
-    for metric in (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS):
+    for metric in (*MAIN_METRICS, *PARAMETER_METRICS, *INPUT_METRICS, *COUNT_METRICS):
         expected += [f"{metric}_mean", f"{metric}_ci95", f"{metric}_n"]
     assert list(summary.columns) == expected
     assert len(summary) == 9 and (summary["n_runs"] == RUNS).all()
