@@ -31,20 +31,16 @@ reference the numpy backend is tested equal to (1e-9, ``tests/filters``).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
-from numba import njit
+
+from fusion_arch.jit import compiled
 
 __all__ = ["rows_arguments", "sequential_rows", "warm_up"]
 
 
-def _compiled(function):
-    try:
-        return njit(cache=True)(function)
-    except RuntimeError:  # no writable cache location: compile in every process instead
-        return njit(function)
-
-
-@_compiled
+@compiled
 def _symmetrise_in_place(P: np.ndarray) -> None:
     n = P.shape[0]
     for i in range(n):
@@ -54,7 +50,7 @@ def _symmetrise_in_place(P: np.ndarray) -> None:
             P[j, i] = mean
 
 
-@_compiled
+@compiled
 def _all_finite(a: np.ndarray) -> bool:
     for value in a.ravel():
         if not np.isfinite(value):
@@ -62,7 +58,7 @@ def _all_finite(a: np.ndarray) -> bool:
     return True
 
 
-@_compiled
+@compiled
 def sequential_rows(
     x_prior: np.ndarray, P_prior: np.ndarray, y: np.ndarray, H: np.ndarray, r: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -137,20 +133,15 @@ def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return tuple(np.require(a, dtype=np.float64, requirements="CW") for a in arrays)
 
 
-_WARM = False
-
-
+@functools.cache
 def warm_up() -> None:
     """Load (or compile) :func:`sequential_rows` once per process, outside any timed region."""
-    global _WARM
-    if not _WARM:
-        sequential_rows(
-            *rows_arguments(
-                np.zeros((1, 1)),
-                np.eye(1)[None],
-                np.zeros((1, 1)),
-                np.ones((1, 1, 1)),
-                np.ones((1, 1)),
-            )
+    sequential_rows(
+        *rows_arguments(
+            np.zeros((1, 1)),
+            np.eye(1)[None],
+            np.zeros((1, 1)),
+            np.ones((1, 1, 1)),
+            np.ones((1, 1)),
         )
-        _WARM = True
+    )

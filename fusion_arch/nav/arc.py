@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-_SERIES_LIMIT = 0.1
+#: |u| below which sinc and its derivative use their Taylor series.
+SERIES_LIMIT = 0.1
 
 
 def sinc(u: np.ndarray) -> np.ndarray:
     """sin(u)/u (unnormalised), 1 at u = 0."""
     u = np.asarray(u, dtype=np.float64)
-    small = np.abs(u) < _SERIES_LIMIT
+    small = np.abs(u) < SERIES_LIMIT
     if not small.any():  # the same values as the np.where below, without the unused branch
         return np.sin(u) / u
     u2 = u * u
@@ -34,7 +35,7 @@ def sinc(u: np.ndarray) -> np.ndarray:
 def sinc_derivative(u: np.ndarray) -> np.ndarray:
     """d sinc(u) / du = (u cos u − sin u) / u², 0 at u = 0."""
     u = np.asarray(u, dtype=np.float64)
-    small = np.abs(u) < _SERIES_LIMIT
+    small = np.abs(u) < SERIES_LIMIT
     if not small.any():
         return (u * np.cos(u) - np.sin(u)) / (u * u)
     u2 = u * u

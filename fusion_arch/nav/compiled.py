@@ -17,42 +17,47 @@ Why compiled: at K = 1 the numpy route costs about a hundred small array calls p
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
-from numba import njit
+
+from fusion_arch.jit import compiled
+from fusion_arch.nav.arc import SERIES_LIMIT
+from fusion_arch.nav.error_model import Q_ACC_X, Q_ACC_Y, Q_GYRO, Q_RATE, Q_SPEED
+from fusion_arch.nav.navigation import (
+    HEADING_ENCODERS,
+    HEADING_GYRO,
+    INS_ACCELEROMETER,
+    INS_ENCODERS,
+    SPEED_INS,
+)
+from fusion_arch.nav.parameters import (
+    B_ACC_X,
+    B_ACC_Y,
+    B_GYRO,
+    S_ACC_X,
+    S_ACC_Y,
+    S_GYRO,
+    S_LEFT,
+    S_RIGHT,
+    S_TRACK,
+)
 
 __all__ = ["block_transition", "warm_up"]
 
-_SERIES_LIMIT = 0.1  # the series branch of nav.arc.sinc / sinc_derivative
-# heading / speed / INS source codes of nav.navigation (HeadingSource, SpeedSource, InsSource)
-_HEADING_GYRO, _HEADING_ENCODERS = 0, 1
-_SPEED_INS = 1
-_INS_ACCELEROMETER, _INS_ENCODERS = 0, 1
-# parameter columns (nav.parameters.PARAMETER_NAMES) and q = (v_enc, ω_enc, Δθ_g, A_x, A_y)
-_S_LEFT, _S_RIGHT, _S_TRACK, _S_GYRO, _B_GYRO = 0, 1, 2, 3, 4
-_S_ACC_X, _B_ACC_X, _S_ACC_Y, _B_ACC_Y = 5, 6, 7, 8
-_Q_SPEED, _Q_RATE, _Q_GYRO, _Q_ACC_X, _Q_ACC_Y = 0, 1, 2, 3, 4
 
-
-def _compiled(function):
-    try:
-        return njit(cache=True)(function)
-    except RuntimeError:  # no writable cache location: compile in every process instead
-        return njit(function)
-
-
-@_compiled
+@compiled
 def _sinc(u: float) -> float:
-    if abs(u) < _SERIES_LIMIT:
+    if abs(u) < SERIES_LIMIT:
         u2 = u * u
         return 1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0)))
     return math.sin(u) / u
 
 
-@_compiled
+@compiled
 def _sinc_derivative(u: float) -> float:
-    if abs(u) < _SERIES_LIMIT:
+    if abs(u) < SERIES_LIMIT:
         u2 = u * u
         return u * (
             -1.0 / 3.0
@@ -61,7 +66,7 @@ def _sinc_derivative(u: float) -> float:
     return (u * math.cos(u) - math.sin(u)) / (u * u)
 
 
-@_compiled
+@compiled
 def _step(
     before: np.ndarray,
     speed: float,
@@ -89,11 +94,11 @@ def _step(
     fq[:, :] = 0.0
     for i in range(5):
         a[i, i] = 1.0
-    gyro_turn = 1.0 if heading_source == _HEADING_GYRO else 0.0
-    rate_turn = dt if heading_source == _HEADING_ENCODERS else 0.0
+    gyro_turn = 1.0 if heading_source == HEADING_GYRO else 0.0
+    rate_turn = dt if heading_source == HEADING_ENCODERS else 0.0
 
     # position rows (nav.arc.arc_displacement_jacobian at distance speed·dt)
-    from_ins = speed_source == _SPEED_INS
+    from_ins = speed_source == SPEED_INS
     ins_c = math.cos(theta) if from_ins else 0.0
     ins_s = math.sin(theta) if from_ins else 0.0
     speed_theta = before[3] * -ins_s + before[4] * ins_c
@@ -112,11 +117,11 @@ def _step(
     a[0, 3], a[0, 4] = d_speed_x * ins_c, d_speed_x * ins_s
     a[1, 3], a[1, 4] = d_speed_y * ins_c, d_speed_y * ins_s
     if not from_ins:
-        fq[0, _Q_SPEED], fq[1, _Q_SPEED] = d_speed_x, d_speed_y
-    fq[0, _Q_GYRO], fq[1, _Q_GYRO] = d_turn_x * gyro_turn, d_turn_y * gyro_turn
-    fq[0, _Q_RATE], fq[1, _Q_RATE] = d_turn_x * rate_turn, d_turn_y * rate_turn
-    fq[2, _Q_GYRO] = gyro_turn
-    fq[2, _Q_RATE] = rate_turn
+        fq[0, Q_SPEED], fq[1, Q_SPEED] = d_speed_x, d_speed_y
+    fq[0, Q_GYRO], fq[1, Q_GYRO] = d_turn_x * gyro_turn, d_turn_y * gyro_turn
+    fq[0, Q_RATE], fq[1, Q_RATE] = d_turn_x * rate_turn, d_turn_y * rate_turn
+    fq[2, Q_GYRO] = gyro_turn
+    fq[2, Q_RATE] = rate_turn
 
     # INS velocity rows: integrated (accelerometer), slaved to the encoders, or held
     c = s  # sinc(Δθ/2)
@@ -126,23 +131,23 @@ def _step(
     inc_x, inc_y = c * rot_x, c * rot_y
     after_c, after_s = math.cos(theta + turn), math.sin(theta + turn)
     slaved_x, slaved_y = encoder_speed * -after_s, encoder_speed * after_c
-    accel_mode = ins_source == _INS_ACCELEROMETER
-    slaved_mode = ins_source == _INS_ENCODERS
+    accel_mode = ins_source == INS_ACCELEROMETER
+    slaved_mode = ins_source == INS_ENCODERS
     if accel_mode:
         turn_vx = 0.5 * sd * rot_x + 0.5 * -inc_y
         turn_vy = 0.5 * sd * rot_y + 0.5 * inc_x
         a[3, 2], a[4, 2] = -inc_y, inc_x
-        fq[3, _Q_ACC_X], fq[4, _Q_ACC_X] = c * phi_c, c * phi_s
-        fq[3, _Q_ACC_Y], fq[4, _Q_ACC_Y] = c * -phi_s, c * phi_c
+        fq[3, Q_ACC_X], fq[4, Q_ACC_X] = c * phi_c, c * phi_s
+        fq[3, Q_ACC_Y], fq[4, Q_ACC_Y] = c * -phi_s, c * phi_c
     elif slaved_mode:
         turn_vx, turn_vy = slaved_x, slaved_y
         a[3, 3], a[4, 4] = 0.0, 0.0
         a[3, 2], a[4, 2] = slaved_x, slaved_y
-        fq[3, _Q_SPEED], fq[4, _Q_SPEED] = after_c, after_s
+        fq[3, Q_SPEED], fq[4, Q_SPEED] = after_c, after_s
     else:
         turn_vx, turn_vy = 0.0, 0.0
-    fq[3, _Q_GYRO], fq[4, _Q_GYRO] = turn_vx * gyro_turn, turn_vy * gyro_turn
-    fq[3, _Q_RATE], fq[4, _Q_RATE] = turn_vx * rate_turn, turn_vy * rate_turn
+    fq[3, Q_GYRO], fq[4, Q_GYRO] = turn_vx * gyro_turn, turn_vy * gyro_turn
+    fq[3, Q_RATE], fq[4, Q_RATE] = turn_vx * rate_turn, turn_vy * rate_turn
 
     # chain rule through q(p, r): B = ∂f/∂q ∂q/∂p, G = ∂f/∂q ∂q/∂r
     encoder_left, encoder_right, gyro_integral, accel_x_integral, accel_y_integral = (
@@ -154,25 +159,25 @@ def _step(
     )
     b[:, :] = 0.0
     for i in range(5):
-        f_speed, f_rate, f_gyro = fq[i, _Q_SPEED], fq[i, _Q_RATE], fq[i, _Q_GYRO]
-        f_ax, f_ay = fq[i, _Q_ACC_X], fq[i, _Q_ACC_Y]
-        b[i, _S_LEFT] = f_speed * (0.5 * encoder_left) - f_rate * (encoder_left / track)
-        b[i, _S_RIGHT] = f_speed * (0.5 * encoder_right) + f_rate * (encoder_right / track)
-        b[i, _S_TRACK] = -f_rate * (encoder_rate / (1.0 + p[_S_TRACK]))
-        b[i, _S_GYRO] = f_gyro * gyro_integral
-        b[i, _B_GYRO] = f_gyro * dt
-        b[i, _S_ACC_X] = f_ax * accel_x_integral
-        b[i, _B_ACC_X] = f_ax * dt
-        b[i, _S_ACC_Y] = f_ay * accel_y_integral
-        b[i, _B_ACC_Y] = f_ay * dt
-        g[i, 0] = (0.5 * f_speed - f_rate / track) * (1.0 + p[_S_LEFT])
-        g[i, 1] = (0.5 * f_speed + f_rate / track) * (1.0 + p[_S_RIGHT])
-        g[i, 2] = f_gyro * (1.0 + p[_S_GYRO])
-        g[i, 3] = f_ax * (1.0 + p[_S_ACC_X])
-        g[i, 4] = f_ay * (1.0 + p[_S_ACC_Y])
+        f_speed, f_rate, f_gyro = fq[i, Q_SPEED], fq[i, Q_RATE], fq[i, Q_GYRO]
+        f_ax, f_ay = fq[i, Q_ACC_X], fq[i, Q_ACC_Y]
+        b[i, S_LEFT] = f_speed * (0.5 * encoder_left) - f_rate * (encoder_left / track)
+        b[i, S_RIGHT] = f_speed * (0.5 * encoder_right) + f_rate * (encoder_right / track)
+        b[i, S_TRACK] = -f_rate * (encoder_rate / (1.0 + p[S_TRACK]))
+        b[i, S_GYRO] = f_gyro * gyro_integral
+        b[i, B_GYRO] = f_gyro * dt
+        b[i, S_ACC_X] = f_ax * accel_x_integral
+        b[i, B_ACC_X] = f_ax * dt
+        b[i, S_ACC_Y] = f_ay * accel_y_integral
+        b[i, B_ACC_Y] = f_ay * dt
+        g[i, 0] = (0.5 * f_speed - f_rate / track) * (1.0 + p[S_LEFT])
+        g[i, 1] = (0.5 * f_speed + f_rate / track) * (1.0 + p[S_RIGHT])
+        g[i, 2] = f_gyro * (1.0 + p[S_GYRO])
+        g[i, 3] = f_ax * (1.0 + p[S_ACC_X])
+        g[i, 4] = f_ay * (1.0 + p[S_ACC_Y])
 
 
-@_compiled
+@compiled
 def block_transition(
     before: np.ndarray,
     speed: np.ndarray,
@@ -289,30 +294,25 @@ def block_transition(
     return phi, q
 
 
-_WARM = False
-
-
+@functools.cache
 def warm_up() -> None:
     """Load (or compile) :func:`block_transition` once per process, outside any timed region."""
-    global _WARM
-    if not _WARM:
-        k, j = 1, 1
-        f = np.zeros
-        block_transition(
-            f((k, j, 5)),
-            f((k, j)),
-            np.ones(j),
-            f((k, j)),
-            f((k, j), dtype=np.int8),
-            f((k, j), dtype=np.int8),
-            f((k, j), dtype=np.int8),
-            f((k, j)),
-            f((k, j)),
-            f((k, j, 2)),
-            f((k, j, 5)),
-            f((k, 10)),
-            np.ones(k),
-            f((j, 5)),
-            f((j, 10)),
-        )
-        _WARM = True
+    k, j = 1, 1
+    f = np.zeros
+    block_transition(
+        f((k, j, 5)),
+        f((k, j)),
+        np.ones(j),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, j), dtype=np.int8),
+        f((k, j), dtype=np.int8),
+        f((k, j)),
+        f((k, j)),
+        f((k, j, 2)),
+        f((k, j, 5)),
+        f((k, 10)),
+        np.ones(k),
+        f((j, 5)),
+        f((j, 10)),
+    )

@@ -1,0 +1,26 @@
+"""The one way this project compiles a numba kernel (:mod:`fusion_arch.filters.compiled`,
+:mod:`fusion_arch.nav.compiled`).
+
+:func:`compiled` is ``numba.njit(cache=True)``: the machine code is cached on disk next to the
+module, else in numba's user-wide cache (``NUMBA_CACHE_DIR`` to choose); where no cache location
+is writable the kernel is compiled in every process instead of failing at import. Only the
+compiled-kernel modules import this one, and they are imported lazily by their callers, so a
+process that never filters does not pay numba's import.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from numba import njit
+
+__all__ = ["compiled"]
+
+
+def compiled(function: Callable[..., Any]) -> Callable[..., Any]:
+    """``function`` compiled in nopython mode, cached on disk where a cache is writable."""
+    try:
+        return njit(cache=True)(function)
+    except RuntimeError:  # no writable cache location: compile in every process instead
+        return njit(function)
