@@ -456,13 +456,14 @@ def identify_tuning(
             per_axis_k.append(k)
         moving_std = _accel_moving_std(log, gyro_bias, s) if log.has("encoders") else float("nan")
         figures["accel_moving_std_m_per_s2"] = moving_std
-        moving_n = moving_std * np.sqrt(period)  # its white density [m/s/√s]
+        # its white density [m/s/√s]; 0 where the log cannot show it
+        moving_n = moving_std * np.sqrt(period) if np.isfinite(moving_std) else 0.0
         if log.has("encoders"):
             # slopes, vibration and bias wander the white noise does not show: the disagreement
             # with the odometry's acceleration (forward: dv/dt; lateral: v·ω of a robot that does
             # not slide sideways)
             for axis in range(2):
-                white = max(per_axis_n[axis], moving_n if np.isfinite(moving_n) else 0.0)
+                white = max(per_axis_n[axis], moving_n)
                 offset, q, tau = _accel_vs_odometry(log, axis, gyro_bias, white)
                 per_axis_k[axis] = max(per_axis_k[axis], q)
                 label = "xy"[axis]
@@ -483,13 +484,13 @@ def identify_tuning(
             if pieces
             else "no stationary segment: larger of the second-difference noise and the fallback"
         )
-        if np.isfinite(moving_n) and moving_n > max(per_axis_n):
+        if moving_n > max(per_axis_n):
             notes["accel_vrw_m_per_s_per_sqrt_s"] = (
                 "std of the lateral residual a_y − v·ω while moving (larger than the "
                 + notes["accel_vrw_m_per_s_per_sqrt_s"].lower()
                 + ")"
             )
-        vrw = max(max(per_axis_n), moving_n if np.isfinite(moving_n) else 0.0)
+        vrw = max(*per_axis_n, moving_n)
         noise["accelerometer"] = _white_spec(
             period, [vrw / np.sqrt(period)] * 2, [max(per_axis_k)] * 2
         )
@@ -707,6 +708,23 @@ def _track_and_consistency(
     return k, effective, int(np.count_nonzero(turning))
 
 
+def _odometry_at(log: SensorLog, t: np.ndarray, gyro_bias: float) -> tuple[np.ndarray, np.ndarray]:
+    """(forward speed [m/s], yaw rate [rad/s]) at the times ``t``, interpolated over the finite
+    samples: the mean wheel speed, and the bias-corrected gyro rate (the wheels' rate on the
+    nominal track without a gyro)."""
+    enc = log.streams["encoders"]
+    v = np.asarray(enc.values[0], dtype=float)
+    ok = np.all(np.isfinite(v), axis=1)
+    forward = np.interp(t, enc.t[ok], 0.5 * (v[ok, 0] + v[ok, 1]))
+    if log.has("gyro"):
+        gyro = log.streams["gyro"]
+        good = np.isfinite(gyro.values[0, :, 0])
+        omega = np.interp(t, gyro.t[good], gyro.values[0, good, 0]) - gyro_bias
+    else:
+        omega = np.interp(t, enc.t[ok], (v[ok, 1] - v[ok, 0]) / float(log.nominal_track_width_m))
+    return forward, omega
+
+
 def _accel_vs_odometry(
     log: SensorLog, axis: int, gyro_bias: float, vrw: float
 ) -> tuple[float, float, float]:
@@ -725,19 +743,11 @@ def _accel_vs_odometry(
     if np.count_nonzero(inside) < 10:
         return float("nan"), 0.0, float("nan")
     ta, a = ta[inside], a[inside]
-    forward = np.interp(ta, te[ok_e], 0.5 * (v[ok_e, 0] + v[ok_e, 1]))
+    forward, omega = _odometry_at(log, ta, gyro_bias)
     dt = np.diff(ta, prepend=ta[0] - _period(ta))
     if axis == 0:
         d = np.cumsum(a * dt) - (forward - forward[0])
     else:
-        if log.has("gyro"):
-            gyro = log.streams["gyro"]
-            good = np.isfinite(gyro.values[0, :, 0])
-            omega = np.interp(ta, gyro.t[good], gyro.values[0, good, 0]) - gyro_bias
-        else:
-            omega = np.interp(
-                ta, te[ok_e], (v[ok_e, 1] - v[ok_e, 0]) / float(log.nominal_track_width_m)
-            )
         d = np.cumsum((a - forward * omega) * dt)
     span = float(ta[-1] - ta[0])
     offset = float((d[-1] - d[0]) / span) if span > 0 else float("nan")
@@ -764,8 +774,7 @@ def _accel_moving_std(
     inside = (ta >= max(enc.t[ok_e][0], gyro.t[ok_g][0])) & (
         ta <= min(enc.t[ok_e][-1], gyro.t[ok_g][-1])
     )
-    forward = np.interp(ta, enc.t[ok_e], 0.5 * (v[ok_e, 0] + v[ok_e, 1]))
-    omega = np.interp(ta, gyro.t[ok_g], rate[ok_g]) - gyro_bias
+    forward, omega = _odometry_at(log, ta, gyro_bias)
     residual = np.asarray(acc.values[0, :, 1], dtype=float) - forward * omega
     use = inside & np.isfinite(residual) & (np.abs(forward) >= s.stationary_speed_m_per_s)
     if np.count_nonzero(use) < min_samples:
