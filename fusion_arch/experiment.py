@@ -170,11 +170,6 @@ def instantiate_components(cfg: DictConfig) -> Components:
     scenario = _instantiate("scenario", cfg.scenario)
     sensors = _instantiate("sensors", cfg.sensors)
     gating = _instantiate("gating", cfg.gating)
-    if "parameter_bounds" in cfg.filter and cfg.filter.parameter_bounds is None:
-        raise ConfigError(
-            "filter.parameter_bounds=null would not say which bounds to drop; allowed:"
-            " filter.parameter_bounds.<name>=null for each bound to drop, or [low,high]"
-        )
     try:
         filter_settings = FilterSettings.from_config(**cfg.filter)
     except (ValueError, TypeError) as exc:

@@ -83,18 +83,24 @@ class ParameterBounds:
     @classmethod
     def physical(cls) -> ParameterBounds:
         """The defaults of the module docstring."""
-        return cls.from_mapping(None)
+        return cls.from_mapping({})
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None) -> ParameterBounds:
         """The defaults with the entries of ``values`` (name → [low, high] or None) replaced.
 
         Raises ValueError naming the entry for an unknown name, a value that is not two numbers,
-        low ≥ high, or a scale factor without low > −1."""
+        low ≥ high, or a scale factor without low > −1, and for ``values`` None (the whole
+        ``filter.parameter_bounds=null``, which would not say which bounds to drop)."""
+        if values is None:
+            raise ValueError(
+                "filter.parameter_bounds=null would not say which bounds to drop; allowed:"
+                " filter.parameter_bounds.<name>=null for each bound to drop, or [low,high]"
+            )
         lower = np.full(N_PARAMETERS, -np.inf)
         upper = np.full(N_PARAMETERS, np.inf)
         merged: dict[str, Any] = dict(DEFAULT_PARAMETER_BOUNDS)
-        merged.update(dict(values or {}))
+        merged.update(dict(values))
         for name, value in merged.items():
             if name not in PARAMETER_INDEX:
                 raise ValueError(

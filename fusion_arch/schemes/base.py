@@ -53,6 +53,7 @@ import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -104,10 +105,10 @@ class FilterSettings:
         backend: str = "numpy",
         sequential_update: bool = True,
         record_every: int = 1,
-        parameter_bounds: Mapping[str, Any] | None = None,
+        parameter_bounds: Mapping[str, Any] = MappingProxyType({}),
     ) -> FilterSettings:
         """``parameter_bounds``: name → [low, high] or null replacing the defaults
-        (:class:`ParameterBounds`); None (not given) keeps them all."""
+        (:class:`ParameterBounds`); not given: the defaults."""
         rate = float(rate_hz)
         if not (np.isfinite(rate) and rate > 0):
             raise SchemeError(f"filter.rate_hz must be a positive number of hertz, got {rate_hz!r}")
@@ -580,6 +581,12 @@ class FilteringScheme(Scheme):
                 out.append((index, column, q, correlation_s, float(prior[index])))
         return out
 
+    def _nominal_parameters(self, belief: Belief) -> np.ndarray | None:
+        """(K, 10) the nominal parameters an indirect scheme's error state is added to (its
+        total parameter estimate is nominal + error); None in a direct scheme, whose state holds
+        the total estimate itself."""
+        return belief.extra.get("parameters") if self.kind == "indirect" else None
+
     def _bounded_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(parameter indices, state columns) of the bounded parameters the state holds; None
         if there are none. Raises SchemeError if the tuning's prior mean of one lies outside its
@@ -612,7 +619,7 @@ class FilteringScheme(Scheme):
         estimate is the state itself in a direct filter, the nominal parameters plus the error
         state in an indirect one. Returns (K,) the number of clipped parameters per run."""
         bounds = self.filter_settings.parameter_bounds
-        nominal = belief.extra.get("parameters") if self.kind == "indirect" else None
+        nominal = self._nominal_parameters(belief)
         offset = 0.0 if nominal is None else nominal[:, indices]
         values = belief.mean[:, columns] + offset
         outside = bounds.outside(values, indices)
@@ -637,7 +644,7 @@ class FilteringScheme(Scheme):
         covariance's row and column scale by a = e^(−Δ/T), plus q²·T/2·(1 − a²) on the diagonal."""
         duration = float(np.sum(interval.block.dt))
         mean, covariance = belief.mean.copy(), belief.covariance.copy()
-        nominal = belief.extra.get("parameters") if self.kind == "indirect" else None
+        nominal = self._nominal_parameters(belief)
         if nominal is not None:
             nominal = nominal.copy()
         for index, column, q, correlation_s, prior in columns:

@@ -21,7 +21,7 @@ UNBOUNDED = {
 }
 
 
-def _scheme(name: str, bounds: dict | None, sensors: str = "mems_2012", rate_hz: float = 10.0):
+def _scheme(name: str, bounds: dict, sensors: str = "mems_2012", rate_hz: float = 10.0):
     return instantiate_scheme(
         OmegaConf.load(CONF / "scheme" / f"{name}.yaml"),
         FilterSettings.from_config(rate_hz, "numpy", True, parameter_bounds=bounds),
@@ -112,7 +112,7 @@ def test_the_default_bounds_never_act_on_a_healthy_filter(name: str, sensors: st
     """Two routes: every filtering scheme with the default bounds and with none gives the same
     estimate to the last bit on the corridor with every shipped grade, and counts no clip."""
     log = simulated("paper_corridor", sensors, 2)
-    bounded = _scheme(name, None, sensors).run(log)
+    bounded = _scheme(name, {}, sensors).run(log)
     free = _scheme(name, UNBOUNDED, sensors).run(log)
     assert np.all(bounded.run_counts["parameter_bound_hits"] == 0)
     np.testing.assert_array_equal(bounded.pose, free.pose)
