@@ -16,6 +16,7 @@ import numpy as np
 from fusion_arch.angles import wrap_angle
 from fusion_arch.log import SensorLog, Stream, sample_intervals
 from fusion_arch.nav import parameters as P
+from fusion_arch.nav.error_model import ErrorStateNoise
 from fusion_arch.nav.preintegration import NavInputs
 
 TRACK_NOMINAL = 0.32
@@ -206,3 +207,16 @@ def central_difference(func, x: np.ndarray, step: float | np.ndarray = 1e-3) -> 
 def assert_jacobian(analytic: np.ndarray, numeric: np.ndarray, rtol: float = 1e-6) -> None:
     """Every entry equal to relative ``rtol``; atol 1e-12 only absorbs rounding on exact zeros."""
     np.testing.assert_allclose(analytic, numeric, rtol=rtol, atol=1e-12)
+
+
+#: Error-state noise of the block-model tests: white sensor noise and a few parameter walks.
+NOISE = ErrorStateNoise.from_random_walks(
+    encoder_speed_std=0.01,
+    gyro_noise_density=0.003,
+    accel_noise_density=0.02,
+    b_gyro=1e-4,
+    b_acc_x=1e-3,
+    b_acc_y=1e-3,
+    s_left=1e-5,
+    b_compass=1e-4,
+)

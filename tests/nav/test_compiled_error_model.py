@@ -8,10 +8,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from nav_test_support import random_inputs, random_parameters, random_states
+from nav_test_support import NOISE, random_inputs, random_parameters, random_states
 
 from fusion_arch.nav.error_model import (
-    ErrorStateNoise,
     accumulate,
     block_error_model,
     step_jacobians,
@@ -19,15 +18,6 @@ from fusion_arch.nav.error_model import (
 from fusion_arch.nav.navigation import propagate
 
 RUNS = 6
-NOISE = ErrorStateNoise.from_random_walks(
-    encoder_speed_std=0.01,
-    gyro_noise_density=1e-3,
-    accel_noise_density=2e-3,
-    s_left=1e-4,
-    b_gyro=1e-5,
-    b_acc_x=3e-4,
-    b_compass=1e-3,
-)
 
 
 @pytest.mark.parametrize("walks", [True, False])

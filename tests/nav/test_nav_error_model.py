@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from nav_test_support import (
+    NOISE,
     Motion,
     assert_jacobian,
     central_difference,
@@ -45,16 +46,6 @@ from fusion_arch.nav.navigation import (
 from fusion_arch.nav.preintegration import NavInputs, filter_blocks, preintegrate
 
 RUNS = 6
-NOISE = ErrorStateNoise.from_random_walks(
-    encoder_speed_std=0.01,
-    gyro_noise_density=0.003,
-    accel_noise_density=0.02,
-    b_gyro=1e-4,
-    b_acc_x=1e-3,
-    b_acc_y=1e-3,
-    s_left=1e-5,
-    b_compass=1e-4,
-)
 
 
 def _every_mode_inputs(steps: int = 1, seed: int = 0, dt: float = 0.01) -> NavInputs:
