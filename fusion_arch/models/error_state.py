@@ -43,12 +43,12 @@ from fusion_arch.nav.error_model import (
     N_NAV,
     ErrorMeasurement,
     ErrorStateNoise,
-    angular_rate_difference,
     block_error_model,
     increment_chain,
+    predicted_angular_rate_difference,
     predicted_rate_readings,
+    predicted_velocity_difference,
     step_jacobians,
-    velocity_difference,
 )
 from fusion_arch.nav.navigation import INS_ACCELEROMETER, THETA, VX, NavTrajectory
 from fusion_arch.nav.preintegration import NavInputs
@@ -96,17 +96,17 @@ class ErrorStateContext:
         the feed-forward filter 1.3–1.7× worse at 10–100 Hz (first-order inconsistent with z)."""
         return self.final_state, self.parameters
 
-    def predicted_rate_readings(self) -> NavInputs:
-        """The block's wheel speeds and gyro integrals as predicted without its own encoder or
-        gyro readings (``nav.error_model.predicted_rate_readings``): mean speed per step from the
-        INS velocity corrected by the prior error mean (v_ins + δ̂_v⁻) along the mid-step heading
-        — the block-start INS speed on steps where the INS is slaved to the encoders — and the
-        yaw rate of the previous block. z_ω does not depend on the INS, so the speed is not part
-        of z's expansion point; it only scales the wheel-scale columns and is best the estimate
-        of the true speed (for a feed-forward filter, whose INS drifts uncorrected, taking
-        v_ins alone made it 1.3× worse at 1–10 Hz on paper_corridor)."""
+    def predicted_speed_and_rate(self) -> tuple[np.ndarray, np.ndarray]:
+        """((K, J) [m/s], (K,) [rad/s]) the mean speed per step and the yaw rate from which the
+        block's wheel speeds and gyro integrals are predicted without its own encoder or gyro
+        readings (``nav.error_model.predicted_rate_readings``): the speed from the INS velocity
+        corrected by the prior error mean (v_ins + δ̂_v⁻) along the mid-step heading — the
+        block-start INS speed on steps where the INS is slaved to the encoders — and the yaw rate
+        of the previous block. z_ω does not depend on the INS, so the speed is not part of z's
+        expansion point; it only scales the wheel-scale columns and is best the estimate of the
+        true speed (for a feed-forward filter, whose INS drifts uncorrected, taking v_ins alone
+        made it 1.3× worse at 1–10 Hz on paper_corridor)."""
         trajectory = self.trajectory
-        _, parameters = self.linearisation_point()
         correction = self.error[:, None, VX:N_NAV]
         velocity = 0.5 * (trajectory.previous_states + trajectory.states)[..., VX:] + correction
         turn = trajectory.increments.heading_increment
@@ -118,6 +118,13 @@ class ErrorStateContext:
         integrated = trajectory.increments.ins_source == INS_ACCELEROMETER
         speed = np.where(integrated, speed, start_speed[:, None])
         rate = np.zeros(self.block.runs) if self.previous_rate is None else self.previous_rate
+        return speed, rate
+
+    def predicted_rate_readings(self) -> NavInputs:
+        """The block's wheel speeds and gyro integrals predicted from
+        :meth:`predicted_speed_and_rate` at the linearisation-point parameters."""
+        _, parameters = self.linearisation_point()
+        speed, rate = self.predicted_speed_and_rate()
         return predicted_rate_readings(
             self.block, parameters, speed, rate, self.nominal_track_width_m
         )
@@ -315,7 +322,7 @@ class VelocityDifference(MeasurementModel):
         return np.stack([along, along * self.across_variance_ratio], axis=1)
 
     def measure(self, context: ErrorStateContext) -> MeasurementRows:
-        rows = velocity_difference(
+        rows = predicted_velocity_difference(
             context.final_state,
             context.parameters,
             context.block,
@@ -375,11 +382,12 @@ class YawRateDifference(MeasurementModel):
     def measure(self, context: ErrorStateContext) -> MeasurementRows:
         block = context.block
         _, parameters = context.linearisation_point()
-        rows = angular_rate_difference(
+        rows = predicted_angular_rate_difference(
             context.parameters,
             block,
+            parameters,
+            *context.predicted_speed_and_rate(),
             context.nominal_track_width_m,
-            at=(parameters, context.predicted_rate_readings()),
         )
         whole = np.all(block.encoder_available & block.gyro_available, axis=1)  # (K,)
         span = float(np.sum(block.dt))

@@ -1,4 +1,5 @@
-"""Compiled (numba) block error model: Φ and Q_d of one navigation block, step by step.
+"""Compiled (numba) error model: Φ and Q_d of one navigation block, and the indirect filter's
+velocity and yaw-rate rows.
 
 The maths is that of :mod:`fusion_arch.nav.error_model` — the step Jacobians A_j, B_j, G_j of
 :func:`~fusion_arch.nav.error_model.step_jacobians` (derived there and checked against central
@@ -10,8 +11,16 @@ once, instead of (K, J, 5, 15) arrays and a Python loop over the steps. The nump
 reference: both give the same Φ and Q_d to round-off (``tests/nav/test_compiled_error_model.py``,
 1e-12 relative, every degraded mode).
 
-Why compiled: at K = 1 the numpy route costs about a hundred small array calls per block
-(≈ 18 % of an ``indirect_feedback`` update on ``waypoint_tour``, cProfile). Measured with
+The rows (:func:`velocity_rows`, :func:`angular_rate_rows`) are z and H of
+:func:`~fusion_arch.nav.error_model.velocity_difference` and
+:func:`~fusion_arch.nav.error_model.angular_rate_difference` with the "prediction"
+linearisation the schemes use, one run at a time with scalars in place of (K, J) arrays; the
+numpy functions stay the reference (checked against finite differences) and both give the same
+rows to round-off (``tests/nav/test_compiled_rows.py``, 1e-12, every sensor dropout).
+
+Why compiled: at K = 1 the numpy routes cost hundreds of small array calls per update — the
+block model ≈ 18 %, the velocity and yaw-rate rows ≈ 40 % of an ``indirect_feedback`` update on
+``waypoint_tour`` (cProfile of the bench's K = 1 case). Measured with
 ``python -m fusion_arch.bench`` (ratios only).
 """
 
@@ -28,6 +37,7 @@ from fusion_arch.nav.error_model import Q_ACC_X, Q_ACC_Y, Q_GYRO, Q_RATE, Q_SPEE
 from fusion_arch.nav.navigation import (
     HEADING_ENCODERS,
     HEADING_GYRO,
+    HEADING_NONE,
     INS_ACCELEROMETER,
     INS_ENCODERS,
     SPEED_INS,
@@ -36,6 +46,7 @@ from fusion_arch.nav.parameters import (
     B_ACC_X,
     B_ACC_Y,
     B_GYRO,
+    N_PARAMETERS,
     S_ACC_X,
     S_ACC_Y,
     S_GYRO,
@@ -44,7 +55,7 @@ from fusion_arch.nav.parameters import (
     S_TRACK,
 )
 
-__all__ = ["block_transition", "warm_up"]
+__all__ = ["angular_rate_rows", "block_transition", "velocity_rows", "warm_up"]
 
 
 @compiled
@@ -294,9 +305,205 @@ def block_transition(
     return phi, q
 
 
+# ---------------------------------------------------------------------------- measurement rows
+@compiled
+def _corrected(
+    p: np.ndarray,
+    nominal_track: float,
+    encoder_left: float,
+    encoder_right: float,
+    gyro_integral: float,
+    accel_x_integral: float,
+    accel_y_integral: float,
+    dt: float,
+    encoders: bool,
+    gyro: bool,
+    accel: bool,
+) -> tuple[float, float, float, float, float, int, float]:
+    """One step of ``navigation.step_increments``: (v_enc, ω_enc, A_x, A_y, Δθ, heading source,
+    track width), with its fallbacks (a missing sensor's quantities are 0)."""
+    track = (1.0 + p[S_TRACK]) * nominal_track
+    v_left = (1.0 + p[S_LEFT]) * encoder_left
+    v_right = (1.0 + p[S_RIGHT]) * encoder_right
+    speed = 0.5 * (v_left + v_right)
+    rate = (v_right - v_left) / track
+    gyro_turn = (1.0 + p[S_GYRO]) * gyro_integral + p[B_GYRO] * dt
+    ax, ay = 0.0, 0.0
+    if accel:
+        ax = (1.0 + p[S_ACC_X]) * accel_x_integral + p[B_ACC_X] * dt
+        ay = (1.0 + p[S_ACC_Y]) * accel_y_integral + p[B_ACC_Y] * dt
+    if gyro:
+        source, turn = HEADING_GYRO, gyro_turn
+    elif encoders:
+        source, turn = HEADING_ENCODERS, rate * dt
+    else:
+        source, turn = HEADING_NONE, 0.0
+    if not encoders:
+        speed, rate = 0.0, 0.0
+    return speed, rate, ax, ay, turn, source, track
+
+
+@compiled
+def velocity_rows(
+    state: np.ndarray,
+    parameters: np.ndarray,
+    lin_state: np.ndarray,
+    lin_parameters: np.ndarray,
+    raw: np.ndarray,
+    available: np.ndarray,
+    dt: float,
+    nominal_track: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(z (K, 2), H (K, 2, 15), valid (K, 2)) of ``error_model.velocity_difference`` with
+    linearisation "prediction" at (``lin_state``, ``lin_parameters``).
+
+    ``state`` (K, 5) and ``parameters`` (K, 10): the navigation point z is taken at; ``raw``
+    (K, 5) the last step's (r_L, r_R, G, ∫a_x, ∫a_y), ``available`` (K, 3) its encoders, gyro
+    and accelerometer, ``dt`` its length [s]. Per run: z from the measured readings; the wheel
+    speeds the INS predicts at the linearisation point (``encoder_readings_from_ins``); H =
+    −∂z/∂(s, p) at those (``_velocity_jacobian``, chain rule of ``IncrementChain``)."""
+    runs = state.shape[0]
+    z = np.zeros((runs, 2))
+    h = np.zeros((runs, 2, 5 + N_PARAMETERS))
+    valid = np.zeros((runs, 2), dtype=np.bool_)
+    dq = np.empty((2, 5))
+    for k in range(runs):
+        enc, gyr, acc = available[k, 0], available[k, 1], available[k, 2]
+        if not (enc and acc):
+            continue
+        valid[k, 0] = valid[k, 1] = True
+        r = raw[k]
+        # z at the navigation point, measured readings
+        speed, _, ax, ay, turn, _, _ = _corrected(
+            parameters[k], nominal_track, r[0], r[1], r[2], r[3], r[4], dt, enc, gyr, acc
+        )
+        theta = state[k, 2]
+        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
+        s4 = _sinc(0.25 * turn)
+        half_x, half_y = 0.5 * s4 * (c * ax - s * ay), 0.5 * s4 * (s * ax + c * ay)
+        mid = theta - 0.5 * turn
+        z[k, 0] = state[k, 3] - half_x - speed * math.cos(mid)
+        z[k, 1] = state[k, 4] - half_y - speed * math.sin(mid)
+        # wheel speeds the INS predicts at the linearisation point
+        lp = lin_parameters[k]
+        _, _, ax, ay, turn, _, track = _corrected(
+            lp, nominal_track, r[0], r[1], r[2], r[3], r[4], dt, enc, gyr, acc
+        )
+        theta = lin_state[k, 2]
+        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
+        s4 = _sinc(0.25 * turn)
+        half_x, half_y = 0.5 * s4 * (c * ax - s * ay), 0.5 * s4 * (s * ax + c * ay)
+        mid = theta - 0.5 * turn
+        predicted = (lin_state[k, 3] - half_x) * math.cos(mid) + (lin_state[k, 4] - half_y) * (
+            math.sin(mid)
+        )
+        half_difference = 0.5 * turn / dt * track
+        left = (predicted - half_difference) / (1.0 + lp[S_LEFT])
+        right = (predicted + half_difference) / (1.0 + lp[S_RIGHT])
+        # H at the linearisation point with the predicted wheel speeds
+        speed, rate, ax, ay, turn, source, track = _corrected(
+            lp, nominal_track, left, right, r[2], r[3], r[4], dt, enc, gyr, acc
+        )
+        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
+        s4 = _sinc(0.25 * turn)
+        rot_x, rot_y = c * ax - s * ay, s * ax + c * ay
+        half_x, half_y = 0.5 * s4 * rot_x, 0.5 * s4 * rot_y
+        mid_c, mid_s = math.cos(theta - 0.5 * turn), math.sin(theta - 0.5 * turn)
+        sd = _sinc_derivative(0.25 * turn)
+        turn_x = -0.125 * sd * rot_x + 0.125 * s4 * -rot_y + 0.5 * speed * -mid_s
+        turn_y = -0.125 * sd * rot_y + 0.125 * s4 * rot_x + 0.5 * speed * mid_c
+        gyro_turn = 1.0 if source == HEADING_GYRO else 0.0
+        rate_turn = dt if source == HEADING_ENCODERS else 0.0
+        dq[:, :] = 0.0
+        dq[0, Q_GYRO], dq[1, Q_GYRO] = turn_x * gyro_turn, turn_y * gyro_turn
+        dq[0, Q_RATE], dq[1, Q_RATE] = turn_x * rate_turn, turn_y * rate_turn
+        dq[0, Q_SPEED], dq[1, Q_SPEED] = -mid_c, -mid_s
+        dq[0, Q_ACC_X], dq[1, Q_ACC_X] = -0.5 * s4 * c, -0.5 * s4 * s
+        dq[0, Q_ACC_Y], dq[1, Q_ACC_Y] = -0.5 * s4 * -s, -0.5 * s4 * c
+        # H = −∂z/∂(s, p): ∂z/∂v = I, ∂z/∂θ = −J (half + v u_mid)
+        h[k, 0, 3] = h[k, 1, 4] = -1.0
+        h[k, 0, 2] = -(half_y + speed * mid_s)
+        h[k, 1, 2] = half_x + speed * mid_c
+        for i in range(2):
+            f_speed, f_rate, f_gyro = dq[i, Q_SPEED], dq[i, Q_RATE], dq[i, Q_GYRO]
+            f_ax, f_ay = dq[i, Q_ACC_X], dq[i, Q_ACC_Y]
+            row = h[k, i]
+            row[5 + S_LEFT] = -(f_speed * (0.5 * left) - f_rate * (left / track))
+            row[5 + S_RIGHT] = -(f_speed * (0.5 * right) + f_rate * (right / track))
+            row[5 + S_TRACK] = f_rate * (rate / (1.0 + lp[S_TRACK]))
+            row[5 + S_GYRO] = -f_gyro * r[2]
+            row[5 + B_GYRO] = -f_gyro * dt
+            row[5 + S_ACC_X] = -f_ax * r[3]
+            row[5 + B_ACC_X] = -f_ax * dt
+            row[5 + S_ACC_Y] = -f_ay * r[4]
+            row[5 + B_ACC_Y] = -f_ay * dt
+    return z, h, valid
+
+
+@compiled
+def angular_rate_rows(
+    parameters: np.ndarray,
+    lin_parameters: np.ndarray,
+    raw: np.ndarray,
+    available: np.ndarray,
+    dt: np.ndarray,
+    speed: np.ndarray,
+    rate: np.ndarray,
+    nominal_track: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(z (K, 1), H (K, 1, 15), valid (K, 1)) of ``error_model.angular_rate_difference`` with
+    linearisation "prediction" at ``lin_parameters`` and the readings
+    ``error_model.predicted_rate_readings`` makes of ``speed`` (K, J) [m/s] and ``rate`` (K,)
+    [rad/s].
+
+    ``parameters`` (K, 10) those z is taken with; ``raw`` (K, J, 3) the block's (r_L, r_R, G),
+    ``available`` (K, J, 2) its encoders and gyro, ``dt`` (J,) the step lengths [s]."""
+    runs, steps = speed.shape
+    z = np.zeros((runs, 1))
+    h = np.zeros((runs, 1, 5 + N_PARAMETERS))
+    valid = np.zeros((runs, 1), dtype=np.bool_)
+    for k in range(runs):
+        p, lp = parameters[k], lin_parameters[k]
+        track = (1.0 + p[S_TRACK]) * nominal_track
+        lin_track = (1.0 + lp[S_TRACK]) * nominal_track
+        half_difference = 0.5 * rate[k] * lin_track
+        gyro_rate = (rate[k] - lp[B_GYRO]) / (1.0 + lp[S_GYRO])
+        span, total = 0.0, 0.0
+        d_left, d_right, d_track, d_scale, d_bias = 0.0, 0.0, 0.0, 0.0, 0.0
+        for j in range(steps):
+            enc, gyr = available[k, j, 0], available[k, j, 1]
+            if not (enc and gyr):
+                continue
+            step = dt[j]
+            span += step
+            # z: measured readings with the navigation's parameters
+            v_left = (1.0 + p[S_LEFT]) * raw[k, j, 0]
+            v_right = (1.0 + p[S_RIGHT]) * raw[k, j, 1]
+            gyro_turn = (1.0 + p[S_GYRO]) * raw[k, j, 2] + p[B_GYRO] * step
+            total += (v_right - v_left) / track * step - gyro_turn
+            # ∂z/∂p at the predicted readings (the wheels and the gyro turning at ω̂)
+            left = (speed[k, j] - half_difference) / (1.0 + lp[S_LEFT])
+            right = (speed[k, j] + half_difference) / (1.0 + lp[S_RIGHT])
+            predicted_rate = ((1.0 + lp[S_RIGHT]) * right - (1.0 + lp[S_LEFT]) * left) / lin_track
+            d_left -= step * (left / lin_track)
+            d_right += step * (right / lin_track)
+            d_track -= step * (predicted_rate / (1.0 + lp[S_TRACK]))
+            d_scale -= gyro_rate * step
+            d_bias -= step
+        if span > 0.0:
+            valid[k, 0] = True
+            z[k, 0] = total / span
+            h[k, 0, 5 + S_LEFT] = -d_left / span
+            h[k, 0, 5 + S_RIGHT] = -d_right / span
+            h[k, 0, 5 + S_TRACK] = -d_track / span
+            h[k, 0, 5 + S_GYRO] = -d_scale / span
+            h[k, 0, 5 + B_GYRO] = -d_bias / span
+    return z, h, valid
+
+
 @functools.cache
 def warm_up() -> None:
-    """Load (or compile) :func:`block_transition` once per process, outside any timed region."""
+    """Load (or compile) the kernels once per process, outside any timed region."""
     k, j = 1, 1
     f = np.zeros
     block_transition(
@@ -315,4 +522,9 @@ def warm_up() -> None:
         np.ones(k),
         f((j, 5)),
         f((j, 10)),
+    )
+    ones = np.ones((k, 10))
+    velocity_rows(f((k, 5)), f((k, 10)), f((k, 5)), f((k, 10)), f((k, 5)), ones > 0, 0.01, 0.5)
+    angular_rate_rows(
+        f((k, 10)), f((k, 10)), f((k, j, 3)), f((k, j, 2)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )

@@ -644,6 +644,58 @@ def velocity_difference(
     )
 
 
+def predicted_velocity_difference(
+    state: np.ndarray,
+    parameters: np.ndarray,
+    block: NavInputs,
+    nominal_track_width_m: float | None = None,
+    at: tuple[np.ndarray, np.ndarray] | None = None,
+) -> ErrorMeasurement:
+    """:func:`velocity_difference` with linearisation "prediction" (what the schemes use) in one
+    compiled call (:func:`fusion_arch.nav.compiled.velocity_rows`); the numpy route is its
+    reference (equal to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout)."""
+    from fusion_arch.nav.compiled import velocity_rows  # numba: loaded on first use
+
+    s = check_state(state, block.runs)
+    p = P.check_parameters(parameters, block.runs)
+    lin_state, lin_parameters = (s, p) if at is None else at
+    j = block.steps - 1
+    raw = np.stack(
+        [
+            block.encoder_left[:, j],
+            block.encoder_right[:, j],
+            block.gyro_integral[:, j],
+            block.accel_x_integral[:, j],
+            block.accel_y_integral[:, j],
+        ],
+        axis=1,
+    )
+    available = np.stack(
+        [block.encoder_available[:, j], block.gyro_available[:, j], block.accel_available[:, j]],
+        axis=1,
+    )
+    b_nom = block.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
+    c64 = np.ascontiguousarray
+    z, h, valid = velocity_rows(
+        c64(s),
+        c64(p),
+        c64(check_state(lin_state, block.runs)),
+        c64(P.check_parameters(lin_parameters, block.runs)),
+        raw,
+        available,
+        float(block.dt[j]),
+        float(b_nom),
+    )
+    mid_time = float(block.time[-1] - 0.5 * block.dt[-1])
+    return ErrorMeasurement(
+        difference=z,
+        jacobian=h,
+        valid=valid,
+        names=("velocity_x", "velocity_y"),
+        times=np.full(2, mid_time),
+    )
+
+
 def _velocity_terms(
     state: np.ndarray,
     parameters: np.ndarray,
@@ -782,6 +834,43 @@ def angular_rate_difference(
         difference=np.where(valid, z, 0.0)[:, None],
         jacobian=np.where(valid[:, None, None], h, 0.0),
         valid=valid[:, None],
+        names=("angular_rate",),
+        times=np.array([0.5 * (block.start_time + block.end_time)]),
+    )
+
+
+def predicted_angular_rate_difference(
+    parameters: np.ndarray,
+    block: NavInputs,
+    lin_parameters: np.ndarray,
+    speed: np.ndarray,
+    rate: np.ndarray,
+    nominal_track_width_m: float | None = None,
+) -> ErrorMeasurement:
+    """:func:`angular_rate_difference` with linearisation "prediction" at ``lin_parameters`` and
+    the readings :func:`predicted_rate_readings` makes of ``speed`` (K, J) [m/s] and ``rate``
+    (K,) [rad/s] — what the schemes use — in one compiled call
+    (:func:`fusion_arch.nav.compiled.angular_rate_rows`); the numpy route is its reference (equal
+    to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout)."""
+    from fusion_arch.nav.compiled import angular_rate_rows  # numba: loaded on first use
+
+    b_nom = block.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
+    raw = np.stack([block.encoder_left, block.encoder_right, block.gyro_integral], axis=-1)
+    available = np.stack([block.encoder_available, block.gyro_available], axis=-1)
+    z, h, valid = angular_rate_rows(
+        np.ascontiguousarray(P.check_parameters(parameters, block.runs)),
+        np.ascontiguousarray(P.check_parameters(lin_parameters, block.runs)),
+        raw,
+        available,
+        np.ascontiguousarray(block.dt, dtype=np.float64),
+        np.ascontiguousarray(speed, dtype=np.float64),
+        np.ascontiguousarray(rate, dtype=np.float64),
+        float(b_nom),
+    )
+    return ErrorMeasurement(
+        difference=z,
+        jacobian=h,
+        valid=valid,
         names=("angular_rate",),
         times=np.array([0.5 * (block.start_time + block.end_time)]),
     )
