@@ -314,6 +314,17 @@ def _print_table(title: str, rows: list[dict[str, float | str]]) -> None:
     sys.stdout.flush()
 
 
+def _check_names(parser: argparse.ArgumentParser, group: str, names: Sequence[str]) -> None:
+    """Exit with one line (status 2) if a name is not a ``conf/<group>/*.yaml``."""
+    allowed = sorted(path.stem for path in (config_dir() / group).glob("*.yaml"))
+    unknown = [name for name in names if name not in allowed]
+    if unknown:
+        parser.error(
+            f"unknown {group} {unknown[0]!r} (several names are separated by spaces);"
+            f" allowed: {', '.join(allowed)}"
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "_simulate":
@@ -335,6 +346,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--study", action="store_true", help="time the paper study (slow)")
     parser.add_argument("--json", type=Path, help="also write every figure to this file")
     args = parser.parse_args(argv)
+    _check_names(parser, "scheme", args.schemes)
+    _check_names(parser, "scenario", [args.scenario, args.batch_scenario])
 
     results: dict[str, object] = {}
     results["K1"] = _scheme_rows(args.schemes, args.rates, args.scenario, 1)

@@ -4,8 +4,9 @@
 :func:`compiled` is ``numba.njit(cache=True)``: the machine code is cached on disk next to the
 module, else in numba's user-wide cache (``NUMBA_CACHE_DIR`` to choose); where no cache location
 is writable the kernel is compiled in every process instead of failing at import. Only the
-compiled-kernel modules import this one, and they are imported lazily by their callers, so a
-process that never filters does not pay numba's import.
+compiled-kernel modules import this one, and they are imported lazily by their callers (a
+scheme's navigation, a filter backend), so a process that runs no scheme (a report, a config
+check) does not pay numba's import.
 """
 
 from __future__ import annotations

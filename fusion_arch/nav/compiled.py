@@ -1,5 +1,9 @@
-"""Compiled (numba) error model: Φ and Q_d of one navigation block, and the indirect filter's
-velocity and yaw-rate rows.
+"""Compiled (numba) navigation and error model: the navigation equations over a block, Φ and
+Q_d of the block, and the indirect filter's velocity and yaw-rate rows.
+
+:func:`navigate` is :func:`~fusion_arch.nav.navigation.propagate` step by step (its numpy route,
+cumulative sums over the block, is the reference: ``tests/nav/test_compiled_navigation.py``,
+1e-12, every heading, speed and INS fallback).
 
 The maths is that of :mod:`fusion_arch.nav.error_model` — the step Jacobians A_j, B_j, G_j of
 :func:`~fusion_arch.nav.error_model.step_jacobians` (derived there and checked against central
@@ -40,6 +44,8 @@ from fusion_arch.nav.navigation import (
     HEADING_NONE,
     INS_ACCELEROMETER,
     INS_ENCODERS,
+    INS_NONE,
+    SPEED_ENCODERS,
     SPEED_INS,
 )
 from fusion_arch.nav.parameters import (
@@ -55,7 +61,7 @@ from fusion_arch.nav.parameters import (
     S_TRACK,
 )
 
-__all__ = ["angular_rate_rows", "block_transition", "velocity_rows", "warm_up"]
+__all__ = ["angular_rate_rows", "block_transition", "navigate", "velocity_rows", "warm_up"]
 
 
 @compiled
@@ -501,6 +507,113 @@ def angular_rate_rows(
     return z, h, valid
 
 
+# ---------------------------------------------------------------------------- navigation
+@compiled
+def _wrap(angle: float) -> float:
+    """``angles.wrap_angle`` of one angle: (−π, π]."""
+    wrapped = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+@compiled
+def navigate(
+    state: np.ndarray,
+    raw: np.ndarray,
+    available: np.ndarray,
+    dt: np.ndarray,
+    parameters: np.ndarray,
+    nominal_track: float,
+) -> tuple[
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+]:
+    """``navigation.propagate`` of a block, step by step: (states (K, J, 5), speed (K, J), and
+    the ``StepIncrements`` fields encoder_speed, encoder_rate, gyro_increment, accel_increment
+    (K, J, 2), heading_increment, track_width (K,), heading_source, speed_source, ins_source).
+
+    ``state`` (K, 5) before the block, ``raw`` (K, J, 5) the steps' (r_L, r_R, G, ∫a_x, ∫a_y),
+    ``available`` (K, J, 3) their encoders, gyro and accelerometer, ``dt`` (J,) [s]."""
+    runs, steps = raw.shape[0], raw.shape[1]
+    states = np.empty((runs, steps, 5))
+    speed_used = np.empty((runs, steps))
+    encoder_speed = np.empty((runs, steps))
+    encoder_rate = np.empty((runs, steps))
+    gyro_increment = np.empty((runs, steps))
+    accel_increment = np.empty((runs, steps, 2))
+    heading_increment = np.empty((runs, steps))
+    track_width = np.empty(runs)
+    heading_source = np.empty((runs, steps), dtype=np.int8)
+    speed_source = np.empty((runs, steps), dtype=np.int8)
+    ins_source = np.empty((runs, steps), dtype=np.int8)
+    for k in range(runs):
+        p = parameters[k]
+        x, y, theta, vx, vy = state[k, 0], state[k, 1], state[k, 2], state[k, 3], state[k, 4]
+        for j in range(steps):
+            enc, gyr, acc = available[k, j, 0], available[k, j, 1], available[k, j, 2]
+            r = raw[k, j]
+            step = dt[j]
+            v_enc, w_enc, ax, ay, turn, source, track = _corrected(
+                p, nominal_track, r[0], r[1], r[2], r[3], r[4], step, enc, gyr, acc
+            )
+            track_width[k] = track
+            encoder_speed[k, j], encoder_rate[k, j] = v_enc, w_enc
+            gyro_increment[k, j] = turn if gyr else 0.0
+            accel_increment[k, j, 0], accel_increment[k, j, 1] = ax, ay
+            heading_increment[k, j] = turn
+            heading_source[k, j] = source
+            speed_source[k, j] = SPEED_ENCODERS if enc else SPEED_INS
+            if acc:
+                ins = INS_ACCELEROMETER
+            elif enc:
+                ins = INS_ENCODERS
+            else:
+                ins = INS_NONE
+            ins_source[k, j] = ins
+            # position along the arc, with the speed of the encoders or the INS before the step
+            speed = v_enc if enc else vx * math.cos(theta) + vy * math.sin(theta)
+            speed_used[k, j] = speed
+            half = 0.5 * turn
+            factor = speed * step * _sinc(half)
+            x += factor * math.cos(theta + half)
+            y += factor * math.sin(theta + half)
+            # INS velocity: integrated, slaved to the encoders, or held
+            if ins == INS_ACCELEROMETER:
+                c, s = math.cos(theta + half), math.sin(theta + half)
+                sinc_half = _sinc(half)
+                vx += sinc_half * (c * ax - s * ay)
+                vy += sinc_half * (s * ax + c * ay)
+            elif ins == INS_ENCODERS:
+                vx = v_enc * math.cos(theta + turn)
+                vy = v_enc * math.sin(theta + turn)
+            theta += turn
+            states[k, j, 0], states[k, j, 1], states[k, j, 2] = x, y, _wrap(theta)
+            states[k, j, 3], states[k, j, 4] = vx, vy
+        if steps == 0:
+            track_width[k] = (1.0 + p[S_TRACK]) * nominal_track
+    return (
+        states,
+        speed_used,
+        encoder_speed,
+        encoder_rate,
+        gyro_increment,
+        accel_increment,
+        heading_increment,
+        track_width,
+        heading_source,
+        speed_source,
+        ins_source,
+    )
+
+
 @functools.cache
 def warm_up() -> None:
     """Load (or compile) the kernels once per process, outside any timed region."""
@@ -528,3 +641,4 @@ def warm_up() -> None:
     angular_rate_rows(
         f((k, 10)), f((k, 10)), f((k, j, 3)), f((k, j, 2)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )
+    navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)

@@ -246,11 +246,18 @@ def propagate(
     inputs: NavInputs,
     parameters: np.ndarray,
     nominal_track_width_m: float | None = None,
+    compiled: bool = True,
 ) -> NavTrajectory:
     """Run the navigation equations over all steps of ``inputs`` (a block with constant
-    parameters), vectorised over the block; returns the state after every step."""
+    parameters); returns the state after every step.
+
+    ``compiled``: one numba loop over runs and steps (:func:`fusion_arch.nav.compiled.navigate`);
+    else the numpy route, vectorised over the block (cumulative sums), which is its reference
+    (equal to round-off, ``tests/nav/test_compiled_navigation.py``, every fallback)."""
     s0 = check_state(state, inputs.runs)
     p = P.check_parameters(parameters, inputs.runs)
+    if compiled:
+        return _propagate_compiled(s0, inputs, p, nominal_track_width_m)
     inc = step_increments(inputs, p, nominal_track_width_m)
     dt = inputs.dt[None, :]
     turn = inc.heading_increment
@@ -289,4 +296,42 @@ def propagate(
     states = np.concatenate([position, wrap_angle(theta_after)[..., None], velocity], axis=-1)
     return NavTrajectory(
         inputs=inputs, parameters=p, initial_state=s0, states=states, increments=inc, speed=speed
+    )
+
+
+def _propagate_compiled(
+    s0: np.ndarray, inputs: NavInputs, p: np.ndarray, nominal_track_width_m: float | None
+) -> NavTrajectory:
+    from fusion_arch.nav.compiled import navigate  # numba: loaded on first use
+
+    b_nom = inputs.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
+    raw = np.stack(
+        [
+            inputs.encoder_left,
+            inputs.encoder_right,
+            inputs.gyro_integral,
+            inputs.accel_x_integral,
+            inputs.accel_y_integral,
+        ],
+        axis=-1,
+    )
+    available = np.stack(
+        [inputs.encoder_available, inputs.gyro_available, inputs.accel_available], axis=-1
+    )
+    (states, speed, *fields) = navigate(
+        np.ascontiguousarray(s0),
+        raw,
+        available,
+        np.ascontiguousarray(inputs.dt, dtype=np.float64),
+        np.ascontiguousarray(p),
+        float(b_nom),
+    )
+    increments = StepIncrements(*fields)
+    return NavTrajectory(
+        inputs=inputs,
+        parameters=p,
+        initial_state=s0,
+        states=states,
+        increments=increments,
+        speed=speed,
     )

@@ -218,8 +218,13 @@ class Scheme(abc.ABC):
                 raise SchemeError(str(exc)) from exc
 
     def prepare(self) -> None:
-        """Load what the first run would otherwise load inside its own timing (the backend's
-        compiled kernels), so that CPU time measured around :meth:`run` is the estimate's."""
+        """Load what the first run would otherwise load inside its own timing (the compiled
+        navigation and error-model kernels, :mod:`fusion_arch.nav.compiled`, which every scheme's
+        navigation runs on; the backend's kernels), so that CPU time measured around :meth:`run`
+        is the estimate's."""
+        from fusion_arch.nav.compiled import warm_up
+
+        warm_up()
         if self.uses_filter:
             self.filter_settings.backend.prepare()
 

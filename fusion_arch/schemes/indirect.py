@@ -119,13 +119,6 @@ class IndirectScheme(FilteringScheme):
             },
         )
 
-    def prepare(self) -> None:
-        """Also load the compiled block error model (:mod:`fusion_arch.nav.compiled`)."""
-        super().prepare()
-        from fusion_arch.nav.compiled import warm_up
-
-        warm_up()
-
     def navigate(self, belief: Belief, interval: Interval) -> NavTrajectory:
         return propagate(
             belief.extra["state"],

@@ -83,3 +83,22 @@ def test_bench_long_log(benchmark, tmp_path, minutes: float) -> None:
     report = benchmark.pedantic(long_log, args=(minutes, tmp_path), rounds=1, iterations=1)
     benchmark.extra_info.update(report)
     assert report["duration_s"] >= 60.0 * minutes
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--schemes", "indirect_feedback,direct_filter"], "unknown scheme 'indirect_feedback,"),
+        (["--scenario", "corridor"], "unknown scenario 'corridor'"),
+    ],
+)
+def test_bench_refuses_unknown_names_in_one_line(capsys, argv: list[str], expected: str) -> None:
+    """A comma-joined scheme list or a misspelt scenario: one line naming what is allowed,
+    exit status 2, before any work (not a traceback from a missing YAML)."""
+    from fusion_arch.bench import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert expected in last and "allowed: " in last

@@ -1,0 +1,42 @@
+"""The compiled navigation loop (fusion_arch/nav/compiled.py ``navigate``) equals the numpy
+route of ``propagate`` — vectorised cumulative sums, checked against the exact arc motion and
+``nav_step`` in test_navigation.py — in every heading, speed and INS fallback."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+import pytest
+from nav_test_support import random_inputs, random_parameters, random_states
+
+from fusion_arch.nav.navigation import StepIncrements, propagate
+
+RUNS = 6
+
+
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (10, False), (25, True), (400, True)])
+def test_compiled_navigation_equals_the_numpy_route(steps: int, modes: bool) -> None:
+    inputs = random_inputs(RUNS, steps, seed=81 + steps, modes=modes)
+    state = random_states(RUNS, seed=82)
+    parameters = random_parameters(RUNS, seed=83)
+    want = propagate(state, inputs, parameters, compiled=False)
+    got = propagate(state, inputs, parameters)
+    if modes:
+        inc = want.increments
+        assert {0, 1, 2} <= set(np.unique(inc.heading_source))
+        assert {0, 1} <= set(np.unique(inc.speed_source))
+        assert {0, 1, 2} <= set(np.unique(inc.ins_source))
+    for got_array, want_array in (
+        (got.states, want.states),
+        (got.speed, want.speed),
+        *(
+            (getattr(got.increments, f.name), getattr(want.increments, f.name))
+            for f in fields(StepIncrements)
+        ),
+    ):
+        assert got_array.shape == want_array.shape
+        assert got_array.dtype == want_array.dtype
+        scale = max(float(np.max(np.abs(want_array))), 1.0)
+        np.testing.assert_allclose(got_array, want_array, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_array_equal(got.initial_state, want.initial_state)
