@@ -45,15 +45,42 @@ from fusion_arch.schemes.indirect_feedback import IndirectFeedback
 _N = ERROR_STATE.size
 
 
-def invariant_transform(state: np.ndarray, inverse: bool = False) -> np.ndarray:
-    """(K, 15, 15) T(ŝ) (or T⁻¹) from a navigation state (K, 5) (module docstring)."""
-    k = state.shape[0]
-    c = np.zeros((k, _N))
+def transform_column(state: np.ndarray) -> np.ndarray:
+    """(K, n) c of T(ŝ) = I + c e_θᵀ from a navigation state (K, 5) (module docstring); c_θ = 0."""
+    c = np.zeros((state.shape[0], _N))
     c[:, X], c[:, Y] = state[:, Y], -state[:, X]
     c[:, VX], c[:, VY] = state[:, VY], -state[:, VX]
-    t = np.broadcast_to(np.eye(_N), (k, _N, _N)).copy()
+    return c
+
+
+def invariant_transform(state: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """(K, n, n) T(ŝ) (or T⁻¹) from a navigation state (K, 5) (module docstring), as a dense
+    matrix: the reference of the structured products below."""
+    c = transform_column(state)
+    t = np.broadcast_to(np.eye(_N), (c.shape[0], _N, _N)).copy()
     t[:, :, THETA] += -c if inverse else c
     return t
+
+
+# Products with T = I + c e_θᵀ (T⁻¹ = I − c e_θᵀ, as e_θᵀ c = 0) in O(n²) instead of the dense
+# O(n³): T M adds c ⊗ (row θ of M); M T⁻¹ subtracts M c from column θ; M Tᵀ adds
+# (column θ of M) ⊗ c. Equal to the dense products to round-off (tests/schemes/test_invariant_ekf.py).
+def transform_left(c: np.ndarray, m: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """T M (or T⁻¹ M) for M (K, n, p)."""
+    row = m[:, THETA, None, :]
+    return m - c[:, :, None] * row if inverse else m + c[:, :, None] * row
+
+
+def transform_right_inverse(m: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """M T⁻¹ for M (K, p, n)."""
+    out = m.copy()
+    out[..., THETA] -= np.einsum("kpn,kn->kp", m, c)
+    return out
+
+
+def transform_right_transpose(m: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """M Tᵀ for M (K, p, n)."""
+    return m + m[:, :, THETA, None] * c[:, None, :]
 
 
 def se2_left_jacobian(angle: np.ndarray) -> np.ndarray:
@@ -82,9 +109,9 @@ class InvariantEKF(IndirectFeedback):
     def start(self, log: SensorLog, inputs: NavInputs) -> Belief:
         """The additive initial covariance in invariant coordinates, T P₀ Tᵀ."""
         belief = super().start(log, inputs)
-        t0 = invariant_transform(belief.extra["state"])
-        belief.covariance = t0 @ belief.covariance @ np.swapaxes(t0, 1, 2)
-        belief.extra["to_additive"] = invariant_transform(belief.extra["state"], inverse=True)
+        c0 = transform_column(belief.extra["state"])
+        belief.covariance = transform_right_transpose(transform_left(c0, belief.covariance), c0)
+        belief.extra["transform_column"] = c0
         return belief
 
     def error_transition(
@@ -92,17 +119,19 @@ class InvariantEKF(IndirectFeedback):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Φ_ζ = T_f Φ_δ T_s⁻¹ and Q_ζ = T_f Q_δ T_fᵀ (module docstring)."""
         transition, process_noise = super().error_transition(belief, navigation)
-        t_end = invariant_transform(navigation.final_state)
-        t_start_inverse = invariant_transform(navigation.initial_state, inverse=True)
-        belief.extra["to_additive"] = invariant_transform(navigation.final_state, inverse=True)
+        c_end = transform_column(navigation.final_state)
+        c_start = transform_column(navigation.initial_state)
+        belief.extra["transform_column"] = c_end
         return (
-            t_end @ transition @ t_start_inverse,
-            t_end @ process_noise @ np.swapaxes(t_end, 1, 2),
+            transform_right_inverse(transform_left(c_end, transition), c_start),
+            transform_right_transpose(transform_left(c_end, process_noise), c_end),
         )
 
     def filter_rows(self, belief: Belief, rows: MeasurementRows) -> MeasurementRows:
         """H_ζ = H_δ T⁻¹ (the models give H in the additive error δ)."""
-        return replace(rows, jacobian=rows.jacobian @ belief.extra["to_additive"])
+        return replace(
+            rows, jacobian=transform_right_inverse(rows.jacobian, belief.extra["transform_column"])
+        )
 
     def retract(self, state: np.ndarray, error: np.ndarray) -> np.ndarray:
         """exp(ζ̂) X̂ (module docstring)."""
@@ -112,11 +141,12 @@ class InvariantEKF(IndirectFeedback):
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
     ) -> None:
         super().correct(belief, interval, context, output)
-        belief.extra["to_additive"] = invariant_transform(belief.extra["state"], inverse=True)
+        belief.extra["transform_column"] = transform_column(belief.extra["state"])
 
     def output_pose_covariance(self, belief: Belief) -> np.ndarray:
-        """The additive pose covariance T⁻¹ P_ζ T⁻ᵀ at the corrected state."""
-        t_inv = belief.extra["to_additive"]
-        additive = t_inv @ belief.covariance @ np.swapaxes(t_inv, 1, 2)
+        """The additive pose covariance T⁻¹ P_ζ T⁻ᵀ at the corrected state (its pose block)."""
+        c = belief.extra["transform_column"]
         pose = ERROR_STATE.group("pose")
-        return additive[:, pose[:, None], pose[None, :]]
+        rows = transform_left(c[:, pose], belief.covariance[:, pose, :], inverse=True)
+        # T⁻ᵀ = I − e_θ cᵀ: subtract (column θ) ⊗ c on the pose columns
+        return rows[:, :, pose] - rows[:, :, THETA, None] * c[:, None, pose]

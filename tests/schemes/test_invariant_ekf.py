@@ -10,7 +10,15 @@ from scheme_support import component, make_scheme, simulated
 from fusion_arch.models.error_state import ErrorStateTransition
 from fusion_arch.nav import initial_state, preintegrate, propagate
 from fusion_arch.nav.error_model import ErrorStateNoise
-from fusion_arch.schemes.invariant_ekf import invariant_transform, retract, se2_left_jacobian
+from fusion_arch.schemes.invariant_ekf import (
+    invariant_transform,
+    retract,
+    se2_left_jacobian,
+    transform_column,
+    transform_left,
+    transform_right_inverse,
+    transform_right_transpose,
+)
 from fusion_arch.truth_sampling import pose_at
 
 
@@ -31,6 +39,26 @@ def test_transform_and_its_inverse() -> None:
     t, t_inv = invariant_transform(state), invariant_transform(state, inverse=True)
     np.testing.assert_allclose(t[0] @ t_inv[0], np.eye(t.shape[-1]), atol=1e-15)
     assert t[0, 0, 2] == 2.0 and t[0, 1, 2] == -1.0  # ζ_p = δp − δθ J p̂
+
+
+def test_structured_products_equal_the_dense_ones() -> None:
+    """T M, T⁻¹ M, M T⁻¹ and M Tᵀ with T = I + c e_θᵀ, as the scheme forms them, against the
+    dense (K, n, n) products."""
+    rng = np.random.default_rng(5)
+    states = rng.normal(0.0, 30.0, (4, 5))
+    c = transform_column(states)
+    t, t_inv = invariant_transform(states), invariant_transform(states, inverse=True)
+    n = t.shape[-1]
+    m = rng.normal(size=(4, n, n))
+    rows = rng.normal(size=(4, 3, n))
+    for got, want in (
+        (transform_left(c, m), t @ m),
+        (transform_left(c, m, inverse=True), t_inv @ m),
+        (transform_right_inverse(m, c), m @ t_inv),
+        (transform_right_inverse(rows, c), rows @ t_inv),
+        (transform_right_transpose(m, c), m @ np.swapaxes(t, 1, 2)),
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-12)
 
 
 def test_pose_block_of_the_invariant_transition_is_the_identity() -> None:
