@@ -133,21 +133,42 @@ class ErrorStateContext:
         """(K, m) H δ̂⁻: the part of h the prior error mean predicts."""
         return np.einsum("kmn,kn->km", jacobian, self.error)
 
-    def heading_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def heading_at(self, times: np.ndarray, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Navigation heading at instants of the block and ∂δθ(t)/∂δ(t_f).
 
         The nav heading at t in step i, α = (t − τ_{i−1})/Δt_i, written relative to t_f:
         θ(t) = θ_J − Σ_l w_l Δθ_l with w_l = 1 (l > i), 1 − α (l = i), 0 (l < i); heading
         increments do not depend on the nav state, so ∂δθ(t)/∂δ = e_θ − Σ_l w_l ∂Δθ_l/∂p (the
         process noise between t and t_f is neglected). See ``nav.error_model`` (iii).
+
+        ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.heading_rows`); else the
+        numpy route through the increment chain, its reference (equal to round-off,
+        ``tests/nav/test_compiled_heading.py``).
         """
         weights = _step_weights(self.block, times)  # (C, J)
+        jacobian = np.zeros((self.block.runs, weights.shape[0], ERROR_STATE.size))
+        jacobian[:, :, THETA] = 1.0
+        if compiled:
+            from fusion_arch.nav.compiled import heading_rows  # numba: loaded on first use
+
+            block, inc = self.block, self.trajectory.increments
+            heading, d_parameters = heading_rows(
+                np.ascontiguousarray(self.final_state[:, THETA]),
+                inc.heading_increment,
+                inc.heading_source,
+                inc.encoder_rate,
+                np.stack([block.encoder_left, block.encoder_right, block.gyro_integral], axis=-1),
+                np.ascontiguousarray(block.dt, dtype=np.float64),
+                np.ascontiguousarray(self.parameters, dtype=np.float64),
+                inc.track_width,
+                weights,
+            )
+            jacobian[:, :, N_NAV:_N15] = d_parameters
+            return heading, jacobian
         chain = increment_chain(
             self.block, self.parameters, self.trajectory.increments, self.nominal_track_width_m
         )
         heading = self.final_state[:, THETA, None] - chain.increments.heading_increment @ weights.T
-        jacobian = np.zeros((self.block.runs, weights.shape[0], ERROR_STATE.size))
-        jacobian[:, :, THETA] = 1.0
         jacobian[:, :, N_NAV:_N15] -= np.einsum("cj,kjp->kcp", weights, chain.turn_wrt_parameters)
         return heading, jacobian
 
@@ -234,10 +255,8 @@ class ErrorStateTransition:
         self.noise = noise
         self.tick_length_m = float(tick_length_m)
 
-    def block(
-        self, trajectory: NavTrajectory, nominal_track_width_m: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        model = block_error_model(trajectory, self.noise, nominal_track_width_m)
+    def block(self, trajectory: NavTrajectory) -> tuple[np.ndarray, np.ndarray]:
+        model = block_error_model(trajectory, self.noise)
         k = model.transition.shape[0]
         f_phase, g_phase = phase_transition(trajectory.inputs, self.tick_length_m)
         counting = g_phase[:, END, :].diagonal(axis1=1, axis2=2)  # (K, 2)

@@ -61,7 +61,14 @@ from fusion_arch.nav.parameters import (
     S_TRACK,
 )
 
-__all__ = ["angular_rate_rows", "block_transition", "navigate", "velocity_rows", "warm_up"]
+__all__ = [
+    "angular_rate_rows",
+    "block_transition",
+    "heading_rows",
+    "navigate",
+    "velocity_rows",
+    "warm_up",
+]
 
 
 @compiled
@@ -507,6 +514,55 @@ def angular_rate_rows(
     return z, h, valid
 
 
+@compiled
+def heading_rows(
+    final_heading: np.ndarray,
+    heading_increment: np.ndarray,
+    heading_source: np.ndarray,
+    encoder_rate: np.ndarray,
+    raw: np.ndarray,
+    dt: np.ndarray,
+    parameters: np.ndarray,
+    track: np.ndarray,
+    weights: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(θ(t_c) (K, C), ∂θ(t_c)/∂p (K, C, 10)) of ``ErrorStateContext.heading_at``: the heading
+    at instants inside the block, θ(t_c) = θ_f − Σ_l w[c, l] Δθ_l, and its parameter columns
+    −Σ_l w[c, l] ∂Δθ_l/∂p (``IncrementChain.turn_wrt_parameters``: the gyro's scale and bias on
+    gyro steps, the wheels' scales and track on encoder-heading steps).
+
+    ``heading_increment``, ``heading_source``, ``encoder_rate`` (K, J) the navigation's step
+    increments, ``raw`` (K, J, 3) the steps' (r_L, r_R, G), ``dt`` (J,) [s], ``parameters``
+    (K, 10), ``track`` (K,) [m], ``weights`` (C, J)."""
+    runs, steps = heading_increment.shape
+    count = weights.shape[0]
+    heading = np.empty((runs, count))
+    d_parameters = np.zeros((runs, count, N_PARAMETERS))
+    turn_p = np.empty(N_PARAMETERS)
+    for k in range(runs):
+        p = parameters[k]
+        for c in range(count):
+            heading[k, c] = final_heading[k]
+        for j in range(steps):
+            turn_p[:] = 0.0
+            source = heading_source[k, j]
+            if source == HEADING_GYRO:
+                turn_p[S_GYRO] = raw[k, j, 2]
+                turn_p[B_GYRO] = dt[j]
+            elif source == HEADING_ENCODERS:
+                turn_p[S_LEFT] = -dt[j] * raw[k, j, 0] / track[k]
+                turn_p[S_RIGHT] = dt[j] * raw[k, j, 1] / track[k]
+                turn_p[S_TRACK] = -dt[j] * encoder_rate[k, j] / (1.0 + p[S_TRACK])
+            for c in range(count):
+                w = weights[c, j]
+                if w == 0.0:
+                    continue
+                heading[k, c] -= w * heading_increment[k, j]
+                for i in range(N_PARAMETERS):
+                    d_parameters[k, c, i] -= w * turn_p[i]
+    return heading, d_parameters
+
+
 # ---------------------------------------------------------------------------- navigation
 @compiled
 def _wrap(angle: float) -> float:
@@ -642,3 +698,14 @@ def warm_up() -> None:
         f((k, 10)), f((k, 10)), f((k, j, 3)), f((k, j, 2)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
+    heading_rows(
+        f(k),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, j)),
+        f((k, j, 3)),
+        np.ones(j),
+        f((k, 10)),
+        np.ones(k),
+        f((1, j)),
+    )

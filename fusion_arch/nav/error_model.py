@@ -503,17 +503,13 @@ def accumulate(
     return BlockTransition(transition=phi, process_noise=q)
 
 
-def block_error_model(
-    trajectory: NavTrajectory,
-    noise: ErrorStateNoise,
-    nominal_track_width_m: float | None = None,
-) -> BlockTransition:
+def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> BlockTransition:
     """Φ and Q_d of the block a :func:`~fusion_arch.nav.navigation.propagate` call ran.
 
     Computed by the compiled loop :func:`fusion_arch.nav.compiled.block_transition`; the numpy
     route ``accumulate(step_jacobians(trajectory), noise)`` is its reference (equal to round-off,
-    ``tests/nav/test_compiled_error_model.py``). ``nominal_track_width_m`` is not needed: the
-    trajectory's increments hold the track width."""
+    ``tests/nav/test_compiled_error_model.py``). The trajectory's increments hold the track
+    width."""
     from fusion_arch.nav.compiled import block_transition  # numba: loaded on first use
 
     inputs, inc = trajectory.inputs, trajectory.increments

@@ -157,7 +157,7 @@ class IndirectScheme(FilteringScheme):
         self, belief: Belief, navigation: NavTrajectory
     ) -> tuple[np.ndarray, np.ndarray]:
         """Φ and Q_d of the block in the filter's error coordinates (default: δ = true − nav)."""
-        return self.transition.block(navigation, belief.extra["nominal_track_width_m"])
+        return self.transition.block(navigation)
 
     def output_times(self, inputs: NavInputs, blocks: Sequence[slice]) -> np.ndarray:
         return inputs.time.copy()

@@ -64,8 +64,8 @@ def test_structured_products_equal_the_dense_ones() -> None:
 def test_pose_block_of_the_invariant_transition_is_the_identity() -> None:
     """The log-linear property: for body-frame inputs the right-invariant pose error does not
     move, whatever the trajectory (Barrau & Bonnabel 2017); the additive one does."""
-    trajectory, inputs = _far_block()
-    phi, _ = ErrorStateTransition(ErrorStateNoise()).block(trajectory, inputs.nominal_track_width_m)
+    trajectory, _ = _far_block()
+    phi, _ = ErrorStateTransition(ErrorStateNoise()).block(trajectory)
     t_end = invariant_transform(trajectory.final_state)
     t_start_inverse = invariant_transform(trajectory.initial_state, inverse=True)
     invariant = (t_end @ phi @ t_start_inverse)[0, :3, :3]
