@@ -42,6 +42,7 @@ Cycle per filter interval (t_s, t_s + ΔT]:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -257,27 +258,100 @@ class AggregatedReadings:
 
 def aggregate_interval(block: NavInputs, min_coverage: float = 0.5) -> AggregatedReadings:
     """Interval means of the raw readings over the nav steps of ``block`` (one filter interval)."""
+    return aggregate_intervals(block, None, min_coverage).readings(0, block)
+
+
+@dataclass(frozen=True)
+class IntervalMeans:
+    """The :class:`AggregatedReadings` of every filter interval of a log at once: the fields
+    of those readings as (M,) or (K, M) arrays over the M intervals (the compass samples are
+    taken from each interval's block when :meth:`readings` assembles one)."""
+
+    start_time: np.ndarray
+    duration: np.ndarray
+    encoder_left: np.ndarray
+    encoder_right: np.ndarray
+    gyro_rate: np.ndarray
+    accel_x: np.ndarray
+    accel_y: np.ndarray
+    encoder_coverage: np.ndarray
+    gyro_coverage: np.ndarray
+    accel_coverage: np.ndarray
+    encoder_available: np.ndarray
+    gyro_available: np.ndarray
+    accel_available: np.ndarray
+    encoder_sample_factor: np.ndarray
+
+    def readings(self, m: int, block: NavInputs) -> AggregatedReadings:
+        """The readings of interval ``m``, whose nav steps are ``block``."""
+        return AggregatedReadings(
+            start_time=float(self.start_time[m]),
+            duration=float(self.duration[m]),
+            encoder_left=self.encoder_left[:, m],
+            encoder_right=self.encoder_right[:, m],
+            gyro_rate=self.gyro_rate[:, m],
+            accel_x=self.accel_x[:, m],
+            accel_y=self.accel_y[:, m],
+            encoder_coverage=self.encoder_coverage[:, m],
+            gyro_coverage=self.gyro_coverage[:, m],
+            accel_coverage=self.accel_coverage[:, m],
+            encoder_available=self.encoder_available[:, m],
+            gyro_available=self.gyro_available[:, m],
+            accel_available=self.accel_available[:, m],
+            encoder_sample_factor=self.encoder_sample_factor[:, m],
+            compass_offset=np.asarray(block.compass_time - block.start_time, dtype=np.float64),
+            compass_heading=np.where(block.compass_available, block.compass_heading, 0.0),
+            compass_available=block.compass_available,
+        )
+
+
+def aggregate_intervals(
+    inputs: NavInputs, blocks: Sequence[slice] | None = None, min_coverage: float = 0.5
+) -> IntervalMeans:
+    """Interval means of the raw readings over each of ``blocks`` — consecutive nav-step slices
+    that cover ``inputs`` (:func:`~fusion_arch.nav.preintegration.filter_blocks`; None: one
+    interval of every step) — in one vectorised pass (sums per interval by ``np.add.reduceat``).
+
+    Per sensor, the mean of a reading over the interval's steps where the sensor is available,
+    weighted by the step lengths Δt_j (the raw integrals are already ∫ over the step), its
+    coverage (covered fraction of ΔT) and availability (coverage ≥ ``min_coverage``); the
+    encoders' sample factor Σ Δt_j² / (Σ Δt_j)² over the covered steps."""
     if not 0.0 < min_coverage <= 1.0:
         raise ValueError(f"min_coverage must be in (0, 1], got {min_coverage!r}")
-    duration = float(np.sum(block.dt))
+    if blocks is None:
+        blocks = [slice(0, inputs.steps)]
+    starts = np.array([b.start for b in blocks], dtype=np.intp)
+    stops = np.array([b.stop for b in blocks], dtype=np.intp)
+    if (
+        starts.size == 0
+        or starts[0] != 0
+        or stops[-1] != inputs.steps
+        or np.any(starts[1:] != stops[:-1])
+    ):
+        raise ValueError("aggregate_intervals needs consecutive blocks covering every nav step")
+    dt = inputs.dt[None, :]
+    duration = np.add.reduceat(inputs.dt, starts)
 
-    def mean(total: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        span = np.sum(np.where(mask, block.dt[None, :], 0.0), axis=1)
-        value = np.sum(np.where(mask, total, 0.0), axis=1) / np.where(span > 0, span, 1.0)
-        coverage = span / duration
+    def total(values: np.ndarray) -> np.ndarray:
+        return np.add.reduceat(values, starts, axis=1)
+
+    def mean(integral: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, ...]:
+        span = total(np.where(mask, dt, 0.0))
+        value = total(np.where(mask, integral, 0.0)) / np.where(span > 0, span, 1.0)
+        coverage = span / duration[None, :]
         return np.where(span > 0, value, 0.0), coverage, coverage >= min_coverage - 1e-12
 
-    enc = block.encoder_available
-    left, enc_cov, enc_ok = mean(block.encoder_left * block.dt, enc)
-    right, _, _ = mean(block.encoder_right * block.dt, enc)
-    gyro, gyro_cov, gyro_ok = mean(block.gyro_integral, block.gyro_available)
-    ax, acc_cov, acc_ok = mean(block.accel_x_integral, block.accel_available)
-    ay, _, _ = mean(block.accel_y_integral, block.accel_available)
-    dt_enc = np.where(enc, block.dt[None, :], 0.0)
-    span = np.sum(dt_enc, axis=1)
-    factor = np.sum(dt_enc**2, axis=1) / np.where(span > 0, span, 1.0) ** 2
-    return AggregatedReadings(
-        start_time=block.start_time,
+    enc = inputs.encoder_available
+    left, enc_cov, enc_ok = mean(inputs.encoder_left * dt, enc)
+    right, _, _ = mean(inputs.encoder_right * dt, enc)
+    gyro, gyro_cov, gyro_ok = mean(inputs.gyro_integral, inputs.gyro_available)
+    ax, acc_cov, acc_ok = mean(inputs.accel_x_integral, inputs.accel_available)
+    ay, _, _ = mean(inputs.accel_y_integral, inputs.accel_available)
+    dt_enc = np.where(enc, dt, 0.0)
+    span = total(dt_enc)
+    factor = total(dt_enc**2) / np.where(span > 0, span, 1.0) ** 2
+    return IntervalMeans(
+        start_time=inputs.time[starts] - inputs.dt[starts],
         duration=duration,
         encoder_left=left,
         encoder_right=right,
@@ -291,9 +365,6 @@ def aggregate_interval(block: NavInputs, min_coverage: float = 0.5) -> Aggregate
         gyro_available=gyro_ok,
         accel_available=acc_ok,
         encoder_sample_factor=factor,
-        compass_offset=np.asarray(block.compass_time - block.start_time, dtype=np.float64),
-        compass_heading=np.where(block.compass_available, block.compass_heading, 0.0),
-        compass_available=block.compass_available,
     )
 
 

@@ -16,8 +16,10 @@ Every scheme shares the sensor correction form, the navigation equations (``fusi
 the models (``fusion_arch.models``), the filter kernels (``fusion_arch.filters``, chosen by
 ``filter.backend``) and the compass gate; a comparison therefore isolates the architecture.
 
-**The one filtering loop** (:class:`FilteringScheme`), per filter interval (a block of
-navigation steps, :func:`~fusion_arch.nav.preintegration.filter_blocks`):
+**The one filtering loop** (:class:`FilteringScheme`): ``plan`` first does what depends only on
+the log's inputs and the filter intervals (the direct schemes' interval means of the readings,
+in one vectorised pass); then, per filter interval (a block of navigation steps,
+:func:`~fusion_arch.nav.preintegration.filter_blocks`):
 
 1. ``navigate`` — what runs at sensor rate outside the filter (the indirect schemes' navigation
    equations; nothing for the direct ones);
@@ -72,6 +74,7 @@ from fusion_arch.models.base import (
     MeasurementRows,
     StateLayout,
 )
+from fusion_arch.nav.direct_model import AggregatedReadings, aggregate_intervals
 from fusion_arch.nav.parameter_bounds import ParameterBounds
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 from fusion_arch.nav.preintegration import NavInputs, filter_blocks, preintegrate
@@ -452,6 +455,10 @@ class FilteringScheme(Scheme):
     def start(self, log: SensorLog, inputs: NavInputs) -> Belief:
         """The belief at the log's start: declared initial pose, priors from the tuning."""
 
+    def plan(self, belief: Belief, inputs: NavInputs, blocks: Sequence[slice]) -> None:
+        """Before the loop: work that depends only on the inputs and the filter intervals,
+        kept in ``belief.extra`` (default: none)."""
+
     def navigate(self, belief: Belief, interval: Interval) -> Any:
         """Work outside the filter at sensor rate over the interval (default: none)."""
         return None
@@ -494,6 +501,7 @@ class FilteringScheme(Scheme):
         gating = self.gating.for_log(log)
         decisions = CompassDecisions.start(gating, log)
         blocks = filter_blocks(inputs, self.filter_settings.rate_hz)
+        self.plan(belief, inputs, blocks)
         every = self.filter_settings.record_every
         output_times = self.output_times(inputs, blocks)
         output = Output.allocate(output_times, inputs.runs, every)
@@ -681,6 +689,20 @@ class FilteringScheme(Scheme):
             rows.noise_covariance(),
             predicted_measurement=np.zeros_like(rows.innovation),
         )
+
+
+class IntervalMeansPlan:
+    """For the direct schemes (mixed in before :class:`FilteringScheme`): :meth:`plan` computes
+    the interval means of the raw readings of every filter interval in one vectorised pass
+    (:func:`~fusion_arch.nav.direct_model.aggregate_intervals`), :meth:`interval_readings` hands
+    one interval's :class:`~fusion_arch.nav.direct_model.AggregatedReadings` to ``predict``."""
+
+    def plan(self, belief: Belief, inputs: NavInputs, blocks: Sequence[slice]) -> None:
+        belief.extra["interval_means"] = aggregate_intervals(inputs, blocks)
+
+    @staticmethod
+    def interval_readings(belief: Belief, interval: Interval) -> AggregatedReadings:
+        return belief.extra["interval_means"].readings(interval.index, interval.block)
 
 
 def _finite_belief(belief: Belief) -> np.ndarray:

@@ -4,7 +4,7 @@ Sasiadek & Hartana (2000), Nasir & Roth (2012, Fig. 5): the states are the navig
 themselves and the raw sensor readings are the measurements. The model is
 :mod:`fusion_arch.nav.direct_model` (16 states: pose, interval-mean v, ω, a, and the ten sensor
 parameters). Because it runs only at ``filter.rate_hz``, the readings of each filter interval are
-aggregated into interval means (:func:`~fusion_arch.nav.direct_model.aggregate_interval`), and
+aggregated into interval means (:func:`~fusion_arch.nav.direct_model.aggregate_intervals`), and
 the pose advances once per interval along one constant-curvature arc. This is exact when speed
 and curvature are constant over the interval (or the robot only turns in place), and otherwise
 leaves a kinematic error that grows with the interval — the paper's reason to keep the robot's
@@ -42,19 +42,25 @@ from fusion_arch.nav.direct_model import (
     DOMEGA,
     DV,
     DirectProcessNoise,
-    aggregate_interval,
     direct_state,
     predict_velocities,
     propagate_pose,
 )
 from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, FilteringScheme, FilterSettings, Interval, Output
+from fusion_arch.schemes.base import (
+    Belief,
+    FilteringScheme,
+    FilterSettings,
+    Interval,
+    IntervalMeansPlan,
+    Output,
+)
 from fusion_arch.tuning import Tuning
 
 _PARAMETERS = TOTAL_STATE.group("parameters")
 
 
-class DirectFilter(FilteringScheme):
+class DirectFilter(IntervalMeansPlan, FilteringScheme):
     """Total-state EKF at the filter rate on interval-aggregated raw readings."""
 
     kind: ClassVar[str] = "direct"
@@ -123,7 +129,7 @@ class DirectFilter(FilteringScheme):
 
     def predict(self, belief: Belief, interval: Interval, navigation: None) -> DirectContext:
         block = interval.block
-        readings = aggregate_interval(block)
+        readings = self.interval_readings(belief, interval)
         x16, f16, q16 = predict_velocities(core(belief.mean), readings.duration, self.process_noise)
         f, q = with_count_phases(f16, q16, block, self.tuning.encoder_tick_m)
         x = np.einsum("kij,kj->ki", f, belief.mean)
@@ -146,15 +152,16 @@ class DirectFilter(FilteringScheme):
     ) -> None:
         """Move the pose along the arc of the posterior interval means v, ω."""
         x16, fp16 = propagate_pose(core(belief.mean), context.readings.duration)
-        fp = np.broadcast_to(np.eye(TOTAL_STATE.size), belief.covariance.shape).copy()
-        fp[:, :N_CORE, :N_CORE] = fp16
+        # F is the identity but for its pose rows: F P Fᵀ through those rows alone
+        pose_rows = np.zeros((fp16.shape[0], 3, TOTAL_STATE.size))
+        pose_rows[:, :, :N_CORE] = fp16[:, :3, :]
         x = belief.mean.copy()
         x[:, :N_CORE] = x16
         belief.mean = x
         duration = context.readings.duration
         for key, column in (("smoothed_rate", DOMEGA), ("smoothed_speed", DV)):
             belief.extra[key] = low_pass(belief.extra[key], x16[:, column], duration)
-        belief.covariance = fp @ belief.covariance @ np.swapaxes(fp, -1, -2)
+        belief.covariance = transform_rows(belief.covariance, pose_rows, slice(0, 3))
         readings = context.readings
         output.pose[:, interval.index] = x[:, :3]
         output.degraded[:, interval.index] = ~(readings.encoder_available & readings.gyro_available)
@@ -165,3 +172,14 @@ class DirectFilter(FilteringScheme):
     def output_parameters(self, belief: Belief) -> tuple[np.ndarray, np.ndarray]:
         variances = np.diagonal(belief.covariance, axis1=1, axis2=2)[:, _PARAMETERS]
         return belief.mean[:, _PARAMETERS], variances
+
+
+def transform_rows(covariance: np.ndarray, rows: np.ndarray, index: slice) -> np.ndarray:
+    """F P Fᵀ for an F that is the identity but for its rows ``index``, given as ``rows``
+    (K, r, n): G = F P changes only those rows of P, and G Fᵀ only those columns of G
+    (O(r n²) instead of two dense n×n products)."""
+    g = covariance.copy()
+    g[:, index, :] = rows @ covariance
+    out = g.copy()
+    out[:, :, index] = g @ np.swapaxes(rows, -1, -2)
+    return out

@@ -63,10 +63,17 @@ from fusion_arch.models.count_phase import (
     with_count_phases,
 )
 from fusion_arch.nav.arc import arc_displacement, arc_displacement_jacobian
-from fusion_arch.nav.direct_model import AggregatedReadings, aggregate_interval
+from fusion_arch.nav.direct_model import AggregatedReadings
 from fusion_arch.nav.parameters import PARAMETER_INDEX
 from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, FilteringScheme, FilterSettings, Interval, Output
+from fusion_arch.schemes.base import (
+    Belief,
+    FilteringScheme,
+    FilterSettings,
+    Interval,
+    IntervalMeansPlan,
+    Output,
+)
 from fusion_arch.tuning import Tuning
 
 #: One state vector holding the fused position, the dead-reckoning filter (with its consider
@@ -190,7 +197,7 @@ class DeadReckoningWheelSpeeds(MeasurementModel):
         )
 
 
-class DirectPrefilter(FilteringScheme):
+class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
     """Separate dead-reckoning and inertial filters, fused by their covariances."""
 
     kind: ClassVar[str] = "direct"
@@ -269,7 +276,7 @@ class DirectPrefilter(FilteringScheme):
 
     def predict(self, belief: Belief, interval: Interval, navigation: None) -> PrefilterContext:
         """Both filters' time updates over the interval (no coupling between them)."""
-        readings = aggregate_interval(interval.block)
+        readings = self.interval_readings(belief, interval)
         x, k, dt = belief.mean, belief.mean.shape[0], readings.duration
         prior = belief.extra["prior"]
         gyro_ok, accel_ok = readings.gyro_available, readings.accel_available

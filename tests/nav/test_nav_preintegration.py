@@ -11,7 +11,7 @@ import pytest
 from nav_test_support import Motion, exact_log, random_inputs, random_parameters, timetable
 
 from fusion_arch.log import SensorLog, Stream, sample_intervals
-from fusion_arch.nav.direct_model import aggregate_interval
+from fusion_arch.nav.direct_model import aggregate_interval, aggregate_intervals
 from fusion_arch.nav.preintegration import filter_blocks, preintegrate
 
 RUNS = 3
@@ -176,6 +176,25 @@ def test_aggregate_interval_means() -> None:
     np.testing.assert_allclose(agg.encoder_left, left, rtol=1e-14)
     np.testing.assert_allclose(agg.gyro_coverage, (ok * block.dt).sum(1) / block.dt.sum())
     assert agg.duration == pytest.approx(block.time[-1] - block.time_start[0], abs=1e-12)
+
+
+@pytest.mark.parametrize("rate_hz", [1.0, 7.0, 50.0])
+def test_all_intervals_at_once_equal_one_interval_at_a_time(rate_hz: float) -> None:
+    """The direct schemes aggregate every filter interval in one pass (``aggregate_intervals``,
+    sums by np.add.reduceat); each interval's readings must equal ``aggregate_interval`` of its
+    block, dropouts and compass samples included."""
+    inputs = preintegrate(_random_log(dropouts=True))
+    blocks = filter_blocks(inputs, rate_hz)
+    means = aggregate_intervals(inputs, blocks)
+    for m, steps in enumerate(blocks):
+        block = inputs.block(steps.start, steps.stop)
+        got, want = means.readings(m, block), aggregate_interval(block)
+        for name in want.__dataclass_fields__:
+            np.testing.assert_allclose(
+                getattr(got, name), getattr(want, name), rtol=1e-13, atol=1e-15, err_msg=name
+            )
+    with pytest.raises(ValueError, match="consecutive blocks covering every nav step"):
+        aggregate_intervals(inputs, blocks[1:])
 
 
 def test_nav_inputs_shapes_are_checked_and_default_compass_fits_k() -> None:
