@@ -314,14 +314,27 @@ def _print_table(title: str, rows: list[dict[str, float | str]]) -> None:
     sys.stdout.flush()
 
 
-def _check_names(parser: argparse.ArgumentParser, group: str, names: Sequence[str]) -> None:
-    """Exit with one line (status 2) if a name is not a ``conf/<group>/*.yaml``."""
-    allowed = sorted(path.stem for path in (config_dir() / group).glob("*.yaml"))
+def _filtering_scheme_names() -> list[str]:
+    """The ``conf/scheme/*.yaml`` whose scheme has a filter (the bench times only those)."""
+    from hydra.utils import get_class
+
+    names = []
+    for path in sorted((config_dir() / "scheme").glob("*.yaml")):
+        if issubclass(get_class(OmegaConf.load(path)["_target_"]), FilteringScheme):
+            names.append(path.stem)
+    return names
+
+
+def _check_names(
+    parser: argparse.ArgumentParser, what: str, names: Sequence[str], allowed: Sequence[str]
+) -> None:
+    """Exit with one line on stderr (status 2) if a name is not among ``allowed``."""
     unknown = [name for name in names if name not in allowed]
     if unknown:
-        parser.error(
-            f"unknown {group} {unknown[0]!r} (several names are separated by spaces);"
-            f" allowed: {', '.join(allowed)}"
+        parser.exit(
+            2,
+            f"{parser.prog}: error: unknown {what} {unknown[0]!r} (several names are separated by"
+            f" spaces); allowed: {', '.join(allowed)}\n",
         )
 
 
@@ -346,8 +359,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--study", action="store_true", help="time the paper study (slow)")
     parser.add_argument("--json", type=Path, help="also write every figure to this file")
     args = parser.parse_args(argv)
-    _check_names(parser, "scheme", args.schemes)
-    _check_names(parser, "scenario", [args.scenario, args.batch_scenario])
+    _check_names(parser, "filtering scheme", args.schemes, _filtering_scheme_names())
+    scenarios = sorted(path.stem for path in (config_dir() / "scenario").glob("*.yaml"))
+    _check_names(parser, "scenario", [args.scenario, args.batch_scenario], scenarios)
 
     results: dict[str, object] = {}
     results["K1"] = _scheme_rows(args.schemes, args.rates, args.scenario, 1)

@@ -7,6 +7,12 @@ is writable the kernel is compiled in every process instead of failing at import
 compiled-kernel modules import this one, and they are imported lazily by their callers (a
 scheme's navigation, a filter backend), so a process that runs no scheme (a report, a config
 check) does not pay numba's import.
+
+Numba's disk cache is keyed on the kernel module's own source: module-level constants a kernel
+reads from *other* modules (the parameter indices of :mod:`fusion_arch.nav.parameters`, the
+source codes of :mod:`fusion_arch.nav.navigation`, ``nav.arc.SERIES_LIMIT``) are frozen into the
+cached machine code. After editing one of those, delete the ``__pycache__/*.nbi``/``*.nbc`` files
+(or point ``NUMBA_CACHE_DIR`` at a fresh folder); a fresh clone has no cache.
 """
 
 from __future__ import annotations

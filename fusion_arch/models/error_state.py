@@ -46,7 +46,6 @@ from fusion_arch.nav.error_model import (
     block_error_model,
     increment_chain,
     predicted_angular_rate_difference,
-    predicted_rate_readings,
     predicted_velocity_difference,
     step_jacobians,
 )
@@ -120,15 +119,6 @@ class ErrorStateContext:
         rate = np.zeros(self.block.runs) if self.previous_rate is None else self.previous_rate
         return speed, rate
 
-    def predicted_rate_readings(self) -> NavInputs:
-        """The block's wheel speeds and gyro integrals predicted from
-        :meth:`predicted_speed_and_rate` at the linearisation-point parameters."""
-        _, parameters = self.linearisation_point()
-        speed, rate = self.predicted_speed_and_rate()
-        return predicted_rate_readings(
-            self.block, parameters, speed, rate, self.nominal_track_width_m
-        )
-
     def linear_prediction(self, jacobian: np.ndarray) -> np.ndarray:
         """(K, m) H δ̂⁻: the part of h the prior error mean predicts."""
         return np.einsum("kmn,kn->km", jacobian, self.error)
@@ -143,7 +133,7 @@ class ErrorStateContext:
 
         ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.heading_rows`); else the
         numpy route through the increment chain, its reference (equal to round-off,
-        ``tests/nav/test_compiled_heading.py``).
+        ``tests/nav/test_compiled_context_rows.py``).
         """
         weights = _step_weights(self.block, times)  # (C, J)
         jacobian = np.zeros((self.block.runs, weights.shape[0], ERROR_STATE.size))
@@ -154,14 +144,14 @@ class ErrorStateContext:
             block, inc = self.block, self.trajectory.increments
             heading, d_parameters = heading_rows(
                 np.ascontiguousarray(self.final_state[:, THETA]),
-                inc.heading_increment,
-                inc.heading_source,
-                inc.encoder_rate,
-                np.stack([block.encoder_left, block.encoder_right, block.gyro_integral], axis=-1),
+                np.ascontiguousarray(inc.heading_increment, dtype=np.float64),
+                np.ascontiguousarray(inc.heading_source, dtype=np.int8),
+                np.ascontiguousarray(inc.encoder_rate, dtype=np.float64),
+                self.trajectory.raw,
                 np.ascontiguousarray(block.dt, dtype=np.float64),
                 np.ascontiguousarray(self.parameters, dtype=np.float64),
-                inc.track_width,
-                weights,
+                np.ascontiguousarray(inc.track_width, dtype=np.float64),
+                np.ascontiguousarray(weights, dtype=np.float64),
             )
             jacobian[:, :, N_NAV:_N15] = d_parameters
             return heading, jacobian
@@ -347,6 +337,7 @@ class VelocityDifference(MeasurementModel):
             context.block,
             context.nominal_track_width_m,
             at=context.linearisation_point(),
+            raw=context.trajectory.raw,
         )
         rows = _along_across(rows, context.final_state[:, THETA])
         return _rows(rows, self.variance(context.block), context)
@@ -365,8 +356,9 @@ class YawRateDifference(MeasurementModel):
     2·(ℓ²/6)/(b²ΔT²). The white gyro noise
     also drives δθ; this correlation with the process noise is neglected, as usual. H is
     evaluated at the linearisation-point parameters on the readings the context predicts without
-    this block's encoders or gyro (:meth:`ErrorStateContext.predicted_rate_readings`), so it
-    holds none of the measurement noise of z (E[H v] = 0).
+    this block's encoders or gyro (``nav.error_model.predicted_rate_readings`` of
+    :meth:`ErrorStateContext.predicted_speed_and_rate`), so it holds none of the measurement noise
+    of z (E[H v] = 0).
     """
 
     stream = "gyro"
@@ -407,6 +399,7 @@ class YawRateDifference(MeasurementModel):
             parameters,
             *context.predicted_speed_and_rate(),
             context.nominal_track_width_m,
+            raw=context.trajectory.raw,
         )
         whole = np.all(block.encoder_available & block.gyro_available, axis=1)  # (K,)
         span = float(np.sum(block.dt))

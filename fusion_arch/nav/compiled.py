@@ -91,6 +91,32 @@ def _sinc_derivative(u: float) -> float:
 
 
 @compiled
+def _chain_row(
+    f: np.ndarray,
+    raw: np.ndarray,
+    encoder_rate: float,
+    dt: float,
+    track: float,
+    p: np.ndarray,
+    out: np.ndarray,
+    sign: float,
+) -> None:
+    """``out`` (10,) += sign · ∂z/∂p = ∂z/∂q · ∂q/∂p of one step (``IncrementChain.
+    wrt_parameters``) for a partial ``f`` = ∂z/∂q (5,) and the step's raw readings ``raw`` =
+    (r_L, r_R, G, ∫a_x, ∫a_y), corrected encoder rate, length [s] and track width [m]."""
+    f_speed, f_rate, f_gyro, f_ax, f_ay = f[Q_SPEED], f[Q_RATE], f[Q_GYRO], f[Q_ACC_X], f[Q_ACC_Y]
+    out[S_LEFT] += sign * (f_speed * (0.5 * raw[0]) - f_rate * (raw[0] / track))
+    out[S_RIGHT] += sign * (f_speed * (0.5 * raw[1]) + f_rate * (raw[1] / track))
+    out[S_TRACK] += sign * (-f_rate * (encoder_rate / (1.0 + p[S_TRACK])))
+    out[S_GYRO] += sign * (f_gyro * raw[2])
+    out[B_GYRO] += sign * (f_gyro * dt)
+    out[S_ACC_X] += sign * (f_ax * raw[3])
+    out[B_ACC_X] += sign * (f_ax * dt)
+    out[S_ACC_Y] += sign * (f_ay * raw[4])
+    out[B_ACC_Y] += sign * (f_ay * dt)
+
+
+@compiled
 def _step(
     before: np.ndarray,
     speed: float,
@@ -174,26 +200,11 @@ def _step(
     fq[3, Q_RATE], fq[4, Q_RATE] = turn_vx * rate_turn, turn_vy * rate_turn
 
     # chain rule through q(p, r): B = ∂f/∂q ∂q/∂p, G = ∂f/∂q ∂q/∂r
-    encoder_left, encoder_right, gyro_integral, accel_x_integral, accel_y_integral = (
-        raw[0],
-        raw[1],
-        raw[2],
-        raw[3],
-        raw[4],
-    )
     b[:, :] = 0.0
     for i in range(5):
+        _chain_row(fq[i], raw, encoder_rate, dt, track, p, b[i], 1.0)
         f_speed, f_rate, f_gyro = fq[i, Q_SPEED], fq[i, Q_RATE], fq[i, Q_GYRO]
         f_ax, f_ay = fq[i, Q_ACC_X], fq[i, Q_ACC_Y]
-        b[i, S_LEFT] = f_speed * (0.5 * encoder_left) - f_rate * (encoder_left / track)
-        b[i, S_RIGHT] = f_speed * (0.5 * encoder_right) + f_rate * (encoder_right / track)
-        b[i, S_TRACK] = -f_rate * (encoder_rate / (1.0 + p[S_TRACK]))
-        b[i, S_GYRO] = f_gyro * gyro_integral
-        b[i, B_GYRO] = f_gyro * dt
-        b[i, S_ACC_X] = f_ax * accel_x_integral
-        b[i, B_ACC_X] = f_ax * dt
-        b[i, S_ACC_Y] = f_ay * accel_y_integral
-        b[i, B_ACC_Y] = f_ay * dt
         g[i, 0] = (0.5 * f_speed - f_rate / track) * (1.0 + p[S_LEFT])
         g[i, 1] = (0.5 * f_speed + f_rate / track) * (1.0 + p[S_RIGHT])
         g[i, 2] = f_gyro * (1.0 + p[S_GYRO])
@@ -357,6 +368,20 @@ def _corrected(
 
 
 @compiled
+def _half_step(
+    theta: float, turn: float, ax: float, ay: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The velocity row's step terms at heading θ_J after a turn Δθ with the accelerometer
+    increment A: (½ s₄ R(θ − Δθ/4) A (2), (cos, sin)(θ − Δθ/2), (cos, sin)(θ − Δθ/4), s₄ =
+    sinc(Δθ/4), R(θ − Δθ/4) A (2)) — ``error_model._velocity_terms``."""
+    c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
+    s4 = _sinc(0.25 * turn)
+    rot_x, rot_y = c * ax - s * ay, s * ax + c * ay
+    mid_c, mid_s = math.cos(theta - 0.5 * turn), math.sin(theta - 0.5 * turn)
+    return 0.5 * s4 * rot_x, 0.5 * s4 * rot_y, mid_c, mid_s, c, s, s4, rot_x, rot_y
+
+
+@compiled
 def velocity_rows(
     state: np.ndarray,
     parameters: np.ndarray,
@@ -380,6 +405,7 @@ def velocity_rows(
     h = np.zeros((runs, 2, 5 + N_PARAMETERS))
     valid = np.zeros((runs, 2), dtype=np.bool_)
     dq = np.empty((2, 5))
+    predicted_raw = np.empty(5)
     for k in range(runs):
         enc, gyr, acc = available[k, 0], available[k, 1], available[k, 2]
         if not (enc and acc):
@@ -390,26 +416,17 @@ def velocity_rows(
         speed, _, ax, ay, turn, _, _ = _corrected(
             parameters[k], nominal_track, r[0], r[1], r[2], r[3], r[4], dt, enc, gyr, acc
         )
-        theta = state[k, 2]
-        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
-        s4 = _sinc(0.25 * turn)
-        half_x, half_y = 0.5 * s4 * (c * ax - s * ay), 0.5 * s4 * (s * ax + c * ay)
-        mid = theta - 0.5 * turn
-        z[k, 0] = state[k, 3] - half_x - speed * math.cos(mid)
-        z[k, 1] = state[k, 4] - half_y - speed * math.sin(mid)
+        half_x, half_y, mid_c, mid_s, _, _, _, _, _ = _half_step(state[k, 2], turn, ax, ay)
+        z[k, 0] = state[k, 3] - half_x - speed * mid_c
+        z[k, 1] = state[k, 4] - half_y - speed * mid_s
         # wheel speeds the INS predicts at the linearisation point
         lp = lin_parameters[k]
         _, _, ax, ay, turn, _, track = _corrected(
             lp, nominal_track, r[0], r[1], r[2], r[3], r[4], dt, enc, gyr, acc
         )
         theta = lin_state[k, 2]
-        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
-        s4 = _sinc(0.25 * turn)
-        half_x, half_y = 0.5 * s4 * (c * ax - s * ay), 0.5 * s4 * (s * ax + c * ay)
-        mid = theta - 0.5 * turn
-        predicted = (lin_state[k, 3] - half_x) * math.cos(mid) + (lin_state[k, 4] - half_y) * (
-            math.sin(mid)
-        )
+        half_x, half_y, mid_c, mid_s, _, _, _, _, _ = _half_step(theta, turn, ax, ay)
+        predicted = (lin_state[k, 3] - half_x) * mid_c + (lin_state[k, 4] - half_y) * mid_s
         half_difference = 0.5 * turn / dt * track
         left = (predicted - half_difference) / (1.0 + lp[S_LEFT])
         right = (predicted + half_difference) / (1.0 + lp[S_RIGHT])
@@ -417,11 +434,7 @@ def velocity_rows(
         speed, rate, ax, ay, turn, source, track = _corrected(
             lp, nominal_track, left, right, r[2], r[3], r[4], dt, enc, gyr, acc
         )
-        c, s = math.cos(theta - 0.25 * turn), math.sin(theta - 0.25 * turn)
-        s4 = _sinc(0.25 * turn)
-        rot_x, rot_y = c * ax - s * ay, s * ax + c * ay
-        half_x, half_y = 0.5 * s4 * rot_x, 0.5 * s4 * rot_y
-        mid_c, mid_s = math.cos(theta - 0.5 * turn), math.sin(theta - 0.5 * turn)
+        half_x, half_y, mid_c, mid_s, c, s, s4, rot_x, rot_y = _half_step(theta, turn, ax, ay)
         sd = _sinc_derivative(0.25 * turn)
         turn_x = -0.125 * sd * rot_x + 0.125 * s4 * -rot_y + 0.5 * speed * -mid_s
         turn_y = -0.125 * sd * rot_y + 0.125 * s4 * rot_x + 0.5 * speed * mid_c
@@ -437,19 +450,10 @@ def velocity_rows(
         h[k, 0, 3] = h[k, 1, 4] = -1.0
         h[k, 0, 2] = -(half_y + speed * mid_s)
         h[k, 1, 2] = half_x + speed * mid_c
+        predicted_raw[0], predicted_raw[1] = left, right
+        predicted_raw[2], predicted_raw[3], predicted_raw[4] = r[2], r[3], r[4]
         for i in range(2):
-            f_speed, f_rate, f_gyro = dq[i, Q_SPEED], dq[i, Q_RATE], dq[i, Q_GYRO]
-            f_ax, f_ay = dq[i, Q_ACC_X], dq[i, Q_ACC_Y]
-            row = h[k, i]
-            row[5 + S_LEFT] = -(f_speed * (0.5 * left) - f_rate * (left / track))
-            row[5 + S_RIGHT] = -(f_speed * (0.5 * right) + f_rate * (right / track))
-            row[5 + S_TRACK] = f_rate * (rate / (1.0 + lp[S_TRACK]))
-            row[5 + S_GYRO] = -f_gyro * r[2]
-            row[5 + B_GYRO] = -f_gyro * dt
-            row[5 + S_ACC_X] = -f_ax * r[3]
-            row[5 + B_ACC_X] = -f_ax * dt
-            row[5 + S_ACC_Y] = -f_ay * r[4]
-            row[5 + B_ACC_Y] = -f_ay * dt
+            _chain_row(dq[i], predicted_raw, rate, dt, track, lp, h[k, i, 5:], -1.0)
     return z, h, valid
 
 
@@ -469,12 +473,16 @@ def angular_rate_rows(
     ``error_model.predicted_rate_readings`` makes of ``speed`` (K, J) [m/s] and ``rate`` (K,)
     [rad/s].
 
-    ``parameters`` (K, 10) those z is taken with; ``raw`` (K, J, 3) the block's (r_L, r_R, G),
-    ``available`` (K, J, 2) its encoders and gyro, ``dt`` (J,) the step lengths [s]."""
+    ``parameters`` (K, 10) those z is taken with; ``raw`` (K, J, 5) the block's (r_L, r_R, G,
+    ∫a_x, ∫a_y), ``available`` (K, J, 3) its encoders, gyro and accelerometer, ``dt`` (J,) the
+    step lengths [s]."""
     runs, steps = speed.shape
     z = np.zeros((runs, 1))
     h = np.zeros((runs, 1, 5 + N_PARAMETERS))
     valid = np.zeros((runs, 1), dtype=np.bool_)
+    dq = np.zeros(5)
+    predicted_raw = np.zeros(5)
+    dz_dp = np.empty(N_PARAMETERS)
     for k in range(runs):
         p, lp = parameters[k], lin_parameters[k]
         track = (1.0 + p[S_TRACK]) * nominal_track
@@ -482,10 +490,9 @@ def angular_rate_rows(
         half_difference = 0.5 * rate[k] * lin_track
         gyro_rate = (rate[k] - lp[B_GYRO]) / (1.0 + lp[S_GYRO])
         span, total = 0.0, 0.0
-        d_left, d_right, d_track, d_scale, d_bias = 0.0, 0.0, 0.0, 0.0, 0.0
+        dz_dp[:] = 0.0
         for j in range(steps):
-            enc, gyr = available[k, j, 0], available[k, j, 1]
-            if not (enc and gyr):
+            if not (available[k, j, 0] and available[k, j, 1]):
                 continue
             step = dt[j]
             span += step
@@ -494,23 +501,18 @@ def angular_rate_rows(
             v_right = (1.0 + p[S_RIGHT]) * raw[k, j, 1]
             gyro_turn = (1.0 + p[S_GYRO]) * raw[k, j, 2] + p[B_GYRO] * step
             total += (v_right - v_left) / track * step - gyro_turn
-            # ∂z/∂p at the predicted readings (the wheels and the gyro turning at ω̂)
+            # ∂(ω_enc Δt − Δθ_g)/∂p at the predicted readings (wheels and gyro turning at ω̂)
             left = (speed[k, j] - half_difference) / (1.0 + lp[S_LEFT])
             right = (speed[k, j] + half_difference) / (1.0 + lp[S_RIGHT])
             predicted_rate = ((1.0 + lp[S_RIGHT]) * right - (1.0 + lp[S_LEFT]) * left) / lin_track
-            d_left -= step * (left / lin_track)
-            d_right += step * (right / lin_track)
-            d_track -= step * (predicted_rate / (1.0 + lp[S_TRACK]))
-            d_scale -= gyro_rate * step
-            d_bias -= step
+            predicted_raw[0], predicted_raw[1], predicted_raw[2] = left, right, gyro_rate * step
+            dq[Q_RATE], dq[Q_GYRO] = step, -1.0
+            _chain_row(dq, predicted_raw, predicted_rate, step, lin_track, lp, dz_dp, 1.0)
         if span > 0.0:
             valid[k, 0] = True
             z[k, 0] = total / span
-            h[k, 0, 5 + S_LEFT] = -d_left / span
-            h[k, 0, 5 + S_RIGHT] = -d_right / span
-            h[k, 0, 5 + S_TRACK] = -d_track / span
-            h[k, 0, 5 + S_GYRO] = -d_scale / span
-            h[k, 0, 5 + B_GYRO] = -d_bias / span
+            for i in range(N_PARAMETERS):
+                h[k, 0, 5 + i] = -dz_dp[i] / span
     return z, h, valid
 
 
@@ -532,27 +534,25 @@ def heading_rows(
     gyro steps, the wheels' scales and track on encoder-heading steps).
 
     ``heading_increment``, ``heading_source``, ``encoder_rate`` (K, J) the navigation's step
-    increments, ``raw`` (K, J, 3) the steps' (r_L, r_R, G), ``dt`` (J,) [s], ``parameters``
-    (K, 10), ``track`` (K,) [m], ``weights`` (C, J)."""
+    increments, ``raw`` (K, J, 5) the steps' (r_L, r_R, G, ∫a_x, ∫a_y), ``dt`` (J,) [s],
+    ``parameters`` (K, 10), ``track`` (K,) [m], ``weights`` (C, J)."""
     runs, steps = heading_increment.shape
     count = weights.shape[0]
     heading = np.empty((runs, count))
     d_parameters = np.zeros((runs, count, N_PARAMETERS))
     turn_p = np.empty(N_PARAMETERS)
+    dq = np.zeros(5)
     for k in range(runs):
         p = parameters[k]
         for c in range(count):
             heading[k, c] = final_heading[k]
         for j in range(steps):
-            turn_p[:] = 0.0
+            # ∂Δθ_j/∂q: the gyro increment, Δt·ω_enc in the encoder fallback, 0 when held
             source = heading_source[k, j]
-            if source == HEADING_GYRO:
-                turn_p[S_GYRO] = raw[k, j, 2]
-                turn_p[B_GYRO] = dt[j]
-            elif source == HEADING_ENCODERS:
-                turn_p[S_LEFT] = -dt[j] * raw[k, j, 0] / track[k]
-                turn_p[S_RIGHT] = dt[j] * raw[k, j, 1] / track[k]
-                turn_p[S_TRACK] = -dt[j] * encoder_rate[k, j] / (1.0 + p[S_TRACK])
+            dq[Q_GYRO] = 1.0 if source == HEADING_GYRO else 0.0
+            dq[Q_RATE] = dt[j] if source == HEADING_ENCODERS else 0.0
+            turn_p[:] = 0.0
+            _chain_row(dq, raw[k, j], encoder_rate[k, j], dt[j], track[k], p, turn_p, 1.0)
             for c in range(count):
                 w = weights[c, j]
                 if w == 0.0:
@@ -695,7 +695,7 @@ def warm_up() -> None:
     ones = np.ones((k, 10))
     velocity_rows(f((k, 5)), f((k, 10)), f((k, 5)), f((k, 10)), f((k, 5)), ones > 0, 0.01, 0.5)
     angular_rate_rows(
-        f((k, 10)), f((k, 10)), f((k, j, 3)), f((k, j, 2)) == 0, np.ones(j), f((k, j)), f(k), 0.5
+        f((k, 10)), f((k, 10)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
     heading_rows(
@@ -703,7 +703,7 @@ def warm_up() -> None:
         f((k, j)),
         f((k, j), dtype=np.int8),
         f((k, j)),
-        f((k, j, 3)),
+        f((k, j, 5)),
         np.ones(j),
         f((k, 10)),
         np.ones(k),

@@ -327,8 +327,11 @@ def aggregate_intervals(
         or starts[0] != 0
         or stops[-1] != inputs.steps
         or np.any(starts[1:] != stops[:-1])
+        or np.any(stops <= starts)
     ):
-        raise ValueError("aggregate_intervals needs consecutive blocks covering every nav step")
+        raise ValueError(
+            "aggregate_intervals needs consecutive non-empty blocks covering every nav step"
+        )
     dt = inputs.dt[None, :]
     duration = np.add.reduceat(inputs.dt, starts)
 

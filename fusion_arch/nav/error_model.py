@@ -516,16 +516,6 @@ def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> Bloc
     variances = noise.step_variances(inputs.dt)
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i8 = lambda a: np.ascontiguousarray(a, dtype=np.int8)  # noqa: E731
-    raw = np.stack(
-        [
-            inputs.encoder_left,
-            inputs.encoder_right,
-            inputs.gyro_integral,
-            inputs.accel_x_integral,
-            inputs.accel_y_integral,
-        ],
-        axis=-1,
-    )
     phi, q = block_transition(
         f64(trajectory.previous_states),
         f64(trajectory.speed),
@@ -537,7 +527,7 @@ def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> Bloc
         f64(inc.encoder_speed),
         f64(inc.encoder_rate),
         f64(inc.accel_increment),
-        f64(raw),
+        trajectory.raw,
         f64(trajectory.parameters),
         f64(inc.track_width),
         f64(np.sqrt(variances[:, :N_NAV])),
@@ -646,32 +636,26 @@ def predicted_velocity_difference(
     block: NavInputs,
     nominal_track_width_m: float | None = None,
     at: tuple[np.ndarray, np.ndarray] | None = None,
+    raw: np.ndarray | None = None,
 ) -> ErrorMeasurement:
     """:func:`velocity_difference` with linearisation "prediction" (what the schemes use) in one
     compiled call (:func:`fusion_arch.nav.compiled.velocity_rows`); the numpy route is its
-    reference (equal to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout)."""
+    reference (equal to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout).
+    ``raw``: the block's :meth:`~fusion_arch.nav.preintegration.NavInputs.raw_integrals` if
+    already formed."""
     from fusion_arch.nav.compiled import velocity_rows  # numba: loaded on first use
 
     s = check_state(state, block.runs)
     p = P.check_parameters(parameters, block.runs)
     lin_state, lin_parameters = (s, p) if at is None else at
     j = block.steps - 1
-    raw = np.stack(
-        [
-            block.encoder_left[:, j],
-            block.encoder_right[:, j],
-            block.gyro_integral[:, j],
-            block.accel_x_integral[:, j],
-            block.accel_y_integral[:, j],
-        ],
-        axis=1,
-    )
+    raw = np.ascontiguousarray((block.raw_integrals() if raw is None else raw)[:, j])
     available = np.stack(
         [block.encoder_available[:, j], block.gyro_available[:, j], block.accel_available[:, j]],
         axis=1,
-    )
+    ).astype(np.bool_, copy=False)
     b_nom = block.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
-    c64 = np.ascontiguousarray
+    c64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     z, h, valid = velocity_rows(
         c64(s),
         c64(p),
@@ -842,22 +826,22 @@ def predicted_angular_rate_difference(
     speed: np.ndarray,
     rate: np.ndarray,
     nominal_track_width_m: float | None = None,
+    raw: np.ndarray | None = None,
 ) -> ErrorMeasurement:
     """:func:`angular_rate_difference` with linearisation "prediction" at ``lin_parameters`` and
     the readings :func:`predicted_rate_readings` makes of ``speed`` (K, J) [m/s] and ``rate``
     (K,) [rad/s] — what the schemes use — in one compiled call
     (:func:`fusion_arch.nav.compiled.angular_rate_rows`); the numpy route is its reference (equal
-    to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout)."""
+    to round-off, ``tests/nav/test_compiled_rows.py``, every sensor dropout). ``raw``: the
+    block's :meth:`~fusion_arch.nav.preintegration.NavInputs.raw_integrals` if already formed."""
     from fusion_arch.nav.compiled import angular_rate_rows  # numba: loaded on first use
 
     b_nom = block.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
-    raw = np.stack([block.encoder_left, block.encoder_right, block.gyro_integral], axis=-1)
-    available = np.stack([block.encoder_available, block.gyro_available], axis=-1)
     z, h, valid = angular_rate_rows(
         np.ascontiguousarray(P.check_parameters(parameters, block.runs)),
         np.ascontiguousarray(P.check_parameters(lin_parameters, block.runs)),
-        raw,
-        available,
+        block.raw_integrals() if raw is None else raw,
+        block.availability(),
         np.ascontiguousarray(block.dt, dtype=np.float64),
         np.ascontiguousarray(speed, dtype=np.float64),
         np.ascontiguousarray(rate, dtype=np.float64),

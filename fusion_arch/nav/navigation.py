@@ -33,6 +33,7 @@ References: Nasir & Roth 2012 §2 (encoder/gyro/accelerometer kinematics); Boren
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -119,6 +120,12 @@ class NavTrajectory:
     def final_state(self) -> np.ndarray:
         """(K, 5) state at the end of the block (the filter update time)."""
         return self.states[:, -1]
+
+    @functools.cached_property
+    def raw(self) -> np.ndarray:
+        """(K, J, 5) the block's raw integrals (:meth:`NavInputs.raw_integrals`), formed once
+        for the kernels that read them (block transition, heading and rate rows)."""
+        return self.inputs.raw_integrals()
 
     @property
     def previous_states(self) -> np.ndarray:
@@ -305,28 +312,38 @@ def _propagate_compiled(
     from fusion_arch.nav.compiled import navigate  # numba: loaded on first use
 
     b_nom = inputs.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
-    raw = np.stack(
-        [
-            inputs.encoder_left,
-            inputs.encoder_right,
-            inputs.gyro_integral,
-            inputs.accel_x_integral,
-            inputs.accel_y_integral,
-        ],
-        axis=-1,
-    )
-    available = np.stack(
-        [inputs.encoder_available, inputs.gyro_available, inputs.accel_available], axis=-1
-    )
-    (states, speed, *fields) = navigate(
-        np.ascontiguousarray(s0),
+    raw = inputs.raw_integrals()
+    (
+        states,
+        speed,
+        encoder_speed,
+        encoder_rate,
+        gyro_increment,
+        accel_increment,
+        heading_increment,
+        track_width,
+        heading_source,
+        speed_source,
+        ins_source,
+    ) = navigate(
+        np.ascontiguousarray(s0, dtype=np.float64),
         raw,
-        available,
+        inputs.availability(),
         np.ascontiguousarray(inputs.dt, dtype=np.float64),
-        np.ascontiguousarray(p),
+        np.ascontiguousarray(p, dtype=np.float64),
         float(b_nom),
     )
-    increments = StepIncrements(*fields)
+    increments = StepIncrements(
+        encoder_speed=encoder_speed,
+        encoder_rate=encoder_rate,
+        gyro_increment=gyro_increment,
+        accel_increment=accel_increment,
+        heading_increment=heading_increment,
+        track_width=track_width,
+        heading_source=heading_source,
+        speed_source=speed_source,
+        ins_source=ins_source,
+    )
     return NavTrajectory(
         inputs=inputs,
         parameters=p,

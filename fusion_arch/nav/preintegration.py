@@ -192,6 +192,30 @@ class NavInputs:
             instants={n: s.inside(start, stop) for n, s in self.instants.items()},
         )
 
+    def raw_integrals(self) -> np.ndarray:
+        """(K, J, 5) float64 (r_L, r_R, G, ∫a_x, ∫a_y) of every step, C-contiguous (what the
+        compiled kernels of :mod:`fusion_arch.nav.compiled` take)."""
+        return np.ascontiguousarray(
+            np.stack(
+                [
+                    self.encoder_left,
+                    self.encoder_right,
+                    self.gyro_integral,
+                    self.accel_x_integral,
+                    self.accel_y_integral,
+                ],
+                axis=-1,
+            ),
+            dtype=np.float64,
+        )
+
+    def availability(self) -> np.ndarray:
+        """(K, J, 3) bool (encoders, gyro, accelerometer) of every step, C-contiguous."""
+        return np.ascontiguousarray(
+            np.stack([self.encoder_available, self.gyro_available, self.accel_available], axis=-1),
+            dtype=np.bool_,
+        )
+
     def unchecked_copy(self, **changes: Any) -> NavInputs:
         """A copy with ``changes``, without ``__post_init__``'s checks: only for changes that keep
         the shapes consistent by construction (slices along J of every field, as in

@@ -222,9 +222,9 @@ class Scheme(abc.ABC):
 
     def prepare(self) -> None:
         """Load what the first run would otherwise load inside its own timing (the compiled
-        navigation and error-model kernels, :mod:`fusion_arch.nav.compiled`, which every scheme's
-        navigation runs on; the backend's kernels), so that CPU time measured around :meth:`run`
-        is the estimate's."""
+        navigation and error-model kernels, :mod:`fusion_arch.nav.compiled`, which the indirect
+        schemes and the baselines run on — loaded for every scheme, outside any timing; the
+        backend's kernels), so that CPU time measured around :meth:`run` is the estimate's."""
         from fusion_arch.nav.compiled import warm_up
 
         warm_up()
@@ -501,12 +501,13 @@ class FilteringScheme(Scheme):
         gating = self.gating.for_log(log)
         decisions = CompassDecisions.start(gating, log)
         blocks = filter_blocks(inputs, self.filter_settings.rate_hz)
-        self.plan(belief, inputs, blocks)
         every = self.filter_settings.record_every
         output_times = self.output_times(inputs, blocks)
         output = Output.allocate(output_times, inputs.runs, every)
         record = Record(inputs.runs, len(blocks), every)
         clock = _Clock()
+        with clock("filter"):
+            self.plan(belief, inputs, blocks)
         healthy = np.ones(inputs.runs, dtype=bool)
         gauss_markov = self._gauss_markov_columns()
         bounded = self._bounded_columns()

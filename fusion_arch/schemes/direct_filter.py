@@ -178,8 +178,8 @@ def transform_rows(covariance: np.ndarray, rows: np.ndarray, index: slice) -> np
     """F P Fᵀ for an F that is the identity but for its rows ``index``, given as ``rows``
     (K, r, n): G = F P changes only those rows of P, and G Fᵀ only those columns of G
     (O(r n²) instead of two dense n×n products)."""
-    g = covariance.copy()
-    g[:, index, :] = rows @ covariance
-    out = g.copy()
-    out[:, :, index] = g @ np.swapaxes(rows, -1, -2)
+    out = covariance.copy()
+    out[:, index, :] = rows @ covariance
+    # columns ``index`` of G Fᵀ read only G itself (F's other rows are the identity's)
+    out[:, :, index] = out @ np.swapaxes(rows, -1, -2)
     return out

@@ -145,8 +145,9 @@ class InvariantEKF(IndirectFeedback):
 
     def output_pose_covariance(self, belief: Belief) -> np.ndarray:
         """The additive pose covariance T⁻¹ P_ζ T⁻ᵀ at the corrected state (its pose block)."""
-        c = belief.extra["transform_column"]
+        c, p = belief.extra["transform_column"], belief.covariance
         pose = ERROR_STATE.group("pose")
-        rows = transform_left(c[:, pose], belief.covariance[:, pose, :], inverse=True)
-        # T⁻ᵀ = I − e_θ cᵀ: subtract (column θ) ⊗ c on the pose columns
+        # the pose rows of T⁻¹ P = P − c ⊗ (row θ of P), then their pose columns of (T⁻¹ P) T⁻ᵀ
+        # with T⁻ᵀ = I − e_θ cᵀ: subtract (column θ) ⊗ c
+        rows = p[:, pose, :] - c[:, pose, None] * p[:, None, THETA, :]
         return rows[:, :, pose] - rows[:, :, THETA, None] * c[:, None, pose]

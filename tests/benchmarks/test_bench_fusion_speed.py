@@ -88,17 +88,22 @@ def test_bench_long_log(benchmark, tmp_path, minutes: float) -> None:
 @pytest.mark.parametrize(
     ("argv", "expected"),
     [
-        (["--schemes", "indirect_feedback,direct_filter"], "unknown scheme 'indirect_feedback,"),
+        (["--schemes", "indirect_feedback,direct_filter"], "unknown filtering scheme 'indirect_"),
+        (["--schemes", "dead_reckoning"], "unknown filtering scheme 'dead_reckoning'"),
         (["--scenario", "corridor"], "unknown scenario 'corridor'"),
     ],
 )
 def test_bench_refuses_unknown_names_in_one_line(capsys, argv: list[str], expected: str) -> None:
-    """A comma-joined scheme list or a misspelt scenario: one line naming what is allowed,
-    exit status 2, before any work (not a traceback from a missing YAML)."""
+    """A comma-joined scheme list, a baseline (nothing to time against a filter) or a misspelt
+    scenario: one line naming what is allowed, exit status 2, before any work (not a traceback
+    from a missing YAML)."""
     from fusion_arch.bench import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2
-    last = capsys.readouterr().err.strip().splitlines()[-1]
-    assert expected in last and "allowed: " in last
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0] and "allowed: " in lines[0]
+    allowed = lines[0].split("allowed: ")[1].split(", ")
+    if "scheme" in expected:
+        assert "indirect_feedback" in allowed and "dead_reckoning" not in allowed

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from nav_test_support import NOISE, random_inputs, random_parameters, random_states
 
+from fusion_arch.nav.arc import SERIES_LIMIT
 from fusion_arch.nav.error_model import (
     accumulate,
     block_error_model,
@@ -21,13 +22,21 @@ RUNS = 6
 
 
 @pytest.mark.parametrize("walks", [True, False])
-@pytest.mark.parametrize(("steps", "modes"), [(1, False), (10, False), (25, True), (100, True)])
-def test_compiled_block_model_equals_the_numpy_route(steps: int, modes: bool, walks: bool) -> None:
+@pytest.mark.parametrize(
+    ("steps", "modes", "dt"),
+    [(1, False, 0.01), (10, False, 0.01), (25, True, 0.01), (100, True, 0.01), (30, True, 0.5)],
+)
+def test_compiled_block_model_equals_the_numpy_route(
+    steps: int, modes: bool, walks: bool, dt: float
+) -> None:
     """Random blocks; with ``modes`` some steps lose the gyro, the encoders or the
-    accelerometer (every heading, speed and INS fallback of the navigation)."""
+    accelerometer (every heading, speed and INS fallback of the navigation); dt = 0.5 s turns
+    far enough that sinc(Δθ/2) and its derivative leave their series branch."""
     noise = NOISE if walks else replace(NOISE, parameter_random_walk=np.zeros(10))
-    inputs = random_inputs(RUNS, steps, seed=51 + steps, modes=modes)
+    inputs = random_inputs(RUNS, steps, seed=51 + steps, modes=modes, dt=dt)
     trajectory = propagate(random_states(RUNS, seed=52), inputs, random_parameters(RUNS, seed=53))
+    half_turns = np.abs(trajectory.increments.heading_increment) / 2
+    assert np.any(half_turns >= SERIES_LIMIT) == (dt > 0.1)
     if modes:
         inc = trajectory.increments
         assert {0, 1, 2} <= set(np.unique(inc.heading_source))

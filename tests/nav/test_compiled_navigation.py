@@ -10,18 +10,26 @@ import numpy as np
 import pytest
 from nav_test_support import random_inputs, random_parameters, random_states
 
+from fusion_arch.nav.arc import SERIES_LIMIT
 from fusion_arch.nav.navigation import StepIncrements, propagate
 
 RUNS = 6
 
 
-@pytest.mark.parametrize(("steps", "modes"), [(1, False), (10, False), (25, True), (400, True)])
-def test_compiled_navigation_equals_the_numpy_route(steps: int, modes: bool) -> None:
-    inputs = random_inputs(RUNS, steps, seed=81 + steps, modes=modes)
+@pytest.mark.parametrize(
+    ("steps", "modes", "dt"),
+    [(1, False, 0.01), (10, False, 0.01), (25, True, 0.01), (400, True, 0.01), (40, True, 0.5)],
+)
+def test_compiled_navigation_equals_the_numpy_route(steps: int, modes: bool, dt: float) -> None:
+    """dt = 0.5 s: turns large enough that sinc(Δθ/2) leaves its series branch."""
+    inputs = random_inputs(RUNS, steps, seed=81 + steps, modes=modes, dt=dt)
     state = random_states(RUNS, seed=82)
     parameters = random_parameters(RUNS, seed=83)
     want = propagate(state, inputs, parameters, compiled=False)
     got = propagate(state, inputs, parameters)
+    half_turns = np.abs(want.increments.heading_increment) / 2
+    assert np.any(half_turns < SERIES_LIMIT)
+    assert np.any(half_turns >= SERIES_LIMIT) == (dt > 0.1)
     if modes:
         inc = want.increments
         assert {0, 1, 2} <= set(np.unique(inc.heading_source))

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from nav_test_support import random_inputs, random_parameters, random_states
 
+from fusion_arch.nav.arc import SERIES_LIMIT
 from fusion_arch.nav.error_model import (
     ErrorMeasurement,
     angular_rate_difference,
@@ -49,12 +50,17 @@ def _assert_equal(got: ErrorMeasurement, want: ErrorMeasurement) -> None:
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(np.max(np.abs(b)), 1.0))
 
 
+@pytest.mark.parametrize("dt", [0.01, 1.0])
 @pytest.mark.parametrize("separate_linearisation", [False, True])
 @pytest.mark.parametrize("steps", [1, 7])
 def test_compiled_velocity_rows_equal_the_numpy_route(
-    steps: int, separate_linearisation: bool
+    steps: int, separate_linearisation: bool, dt: float
 ) -> None:
-    block = _with_last_step_availability(random_inputs(RUNS, steps, seed=61 + steps))
+    """dt = 1 s: last-step turns large enough that sinc(Δθ/4) and its derivative leave their
+    series branch."""
+    block = _with_last_step_availability(random_inputs(RUNS, steps, seed=61 + steps, dt=dt))
+    quarter_turns = np.abs(block.gyro_integral[:, -1]) / 4
+    assert np.any(quarter_turns >= SERIES_LIMIT) == (dt > 0.1)
     state = random_states(RUNS, seed=62)
     parameters = random_parameters(RUNS, seed=63)
     at = (

@@ -193,8 +193,9 @@ def test_all_intervals_at_once_equal_one_interval_at_a_time(rate_hz: float) -> N
             np.testing.assert_allclose(
                 getattr(got, name), getattr(want, name), rtol=1e-13, atol=1e-15, err_msg=name
             )
-    with pytest.raises(ValueError, match="consecutive blocks covering every nav step"):
-        aggregate_intervals(inputs, blocks[1:])
+    for bad in (blocks[1:], [slice(0, 4), slice(4, 4), slice(4, inputs.steps)]):
+        with pytest.raises(ValueError, match="consecutive non-empty blocks covering every"):
+            aggregate_intervals(inputs, bad)
 
 
 def test_nav_inputs_shapes_are_checked_and_default_compass_fits_k() -> None:

@@ -10,7 +10,9 @@ from scheme_support import component, make_scheme, simulated
 from fusion_arch.models.error_state import ErrorStateTransition
 from fusion_arch.nav import initial_state, preintegrate, propagate
 from fusion_arch.nav.error_model import ErrorStateNoise
+from fusion_arch.schemes.base import Belief
 from fusion_arch.schemes.invariant_ekf import (
+    InvariantEKF,
     invariant_transform,
     retract,
     se2_left_jacobian,
@@ -59,6 +61,14 @@ def test_structured_products_equal_the_dense_ones() -> None:
         (transform_right_transpose(m, c), m @ np.swapaxes(t, 1, 2)),
     ):
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-12)
+    # the reported additive pose covariance T⁻¹ P T⁻ᵀ (pose block) at the corrected state
+    scheme = object.__new__(InvariantEKF)
+    belief = Belief(mean=np.zeros((4, n)), covariance=m @ np.swapaxes(m, 1, 2))
+    belief.extra["transform_column"] = c
+    dense = t_inv @ belief.covariance @ np.swapaxes(t_inv, 1, 2)
+    np.testing.assert_allclose(
+        scheme.output_pose_covariance(belief), dense[:, :3, :3], rtol=1e-13, atol=1e-12
+    )
 
 
 def test_pose_block_of_the_invariant_transition_is_the_identity() -> None:

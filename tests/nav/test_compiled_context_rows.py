@@ -1,0 +1,68 @@
+"""The indirect schemes' context queries and rows on their compiled routes equal the numpy
+ones: the heading query (``ErrorStateContext.heading_at``, one numba call) equals its route
+through the increment chain, with gyro, encoder and held heading steps in the block
+(tests/models/test_models.py checks the query's Jacobian — now the compiled one — as the linear
+response to perturbed errors); and ``YawRateDifference.measure`` wires the compiled rate rows to
+the context as the numpy route would (linearisation-point parameters, the speed and rate the
+context predicts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from nav_test_support import random_inputs, random_parameters, random_states
+
+from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext, YawRateDifference
+from fusion_arch.nav.error_model import angular_rate_difference, predicted_rate_readings
+from fusion_arch.nav.navigation import propagate
+
+RUNS = 6
+
+
+def _context(steps: int, modes: bool, error_std: float = 0.0) -> ErrorStateContext:
+    block = random_inputs(RUNS, steps, seed=91 + steps, modes=modes)
+    parameters = random_parameters(RUNS, seed=92)
+    trajectory = propagate(random_states(RUNS, seed=93), block, parameters)
+    if modes:
+        assert {0, 1, 2} <= set(np.unique(trajectory.increments.heading_source))
+    rng = np.random.default_rng(95)
+    return ErrorStateContext(
+        block=block,
+        trajectory=trajectory,
+        parameters=parameters,
+        error=error_std * rng.standard_normal((RUNS, ERROR_STATE.size)),
+        covariance=np.zeros((RUNS, ERROR_STATE.size, ERROR_STATE.size)),
+        nominal_track_width_m=block.nominal_track_width_m,
+        previous_rate=rng.uniform(-0.5, 0.5, RUNS),
+    )
+
+
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (12, False), (40, True)])
+def test_compiled_heading_query_equals_the_numpy_route(steps: int, modes: bool) -> None:
+    context = _context(steps, modes)
+    block = context.block
+    rng = np.random.default_rng(94)
+    times = np.sort(rng.uniform(block.start_time + 1e-6, block.end_time, 5))
+    want_heading, want_jacobian = context.heading_at(times, compiled=False)
+    got_heading, got_jacobian = context.heading_at(times)
+    np.testing.assert_allclose(got_heading, want_heading, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got_jacobian, want_jacobian, rtol=0, atol=1e-12)
+    assert np.abs(want_jacobian[:, :, 5:15]).max() > 0  # the parameter columns are exercised
+
+
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (12, False), (40, True)])
+def test_rate_model_rows_equal_the_numpy_route_at_the_context(steps: int, modes: bool) -> None:
+    context = _context(steps, modes, error_std=0.01)
+    _, lin_parameters = context.linearisation_point()
+    readings = predicted_rate_readings(
+        context.block, lin_parameters, *context.predicted_speed_and_rate()
+    )
+    want = angular_rate_difference(context.parameters, context.block, at=(lin_parameters, readings))
+    rows = YawRateDifference(0.003, 0.0, 0.01).measure(context)
+    np.testing.assert_array_equal(rows.valid, want.valid)
+    np.testing.assert_allclose(rows.jacobian[..., :15], want.jacobian, rtol=0, atol=1e-12)
+    predicted = np.einsum("kmn,kn->km", rows.jacobian, context.error)
+    np.testing.assert_allclose(
+        rows.innovation, np.where(want.valid, want.difference - predicted, 0.0), atol=1e-12
+    )
+    assert np.abs(want.jacobian).max() > 0
