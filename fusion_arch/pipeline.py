@@ -35,7 +35,7 @@ from fusion_arch.memory import (
     peak_rss_bytes,
     reset_peak_rss,
 )
-from fusion_arch.metrics import compute_metrics, scheme_flops
+from fusion_arch.metrics import compute_metrics, pose_nees, scheme_flops
 from fusion_arch.metrics.reference import score_against_reference
 from fusion_arch.metrics.reference_series import reference_series
 from fusion_arch.metrics.registry import PLAUSIBILITY_METRICS
@@ -112,8 +112,10 @@ def _process_chunk(
     acc.scheme_cpu_s += time.process_time() - cpu0
     acc.scheme_wall_s += time.perf_counter() - wall0
     started = time.perf_counter()
+    # the pose NEES (an eigen-decomposition per update and run) serves the table and the series
+    nees = pose_nees(log, estimate) if log.truth is not None else None
     if log.truth is not None and acc.against == "truth":
-        metrics = compute_metrics(log, estimate)
+        metrics = compute_metrics(log, estimate, nees[1])
         acc.alignment = {
             "requested": acc.align,
             "method": "none",
@@ -138,7 +140,7 @@ def _process_chunk(
     if log.truth is not None:
         if acc.series is None:
             acc.series = SeriesMerger()
-        acc.series.add(log, estimate)
+        acc.series.add(log, estimate, nees)
     if acc.tum_dir is not None:
         acc.tum_files += export_tum(acc.tum_dir, log, estimate)
     acc.metrics_s += time.perf_counter() - started

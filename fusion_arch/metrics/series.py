@@ -189,9 +189,13 @@ def _parameter_series(log: SensorLog, truth: Truth, estimate: Estimate) -> dict[
 
 
 def job_series(
-    log: SensorLog, estimate: Estimate, decimate_hz: float = 20.0
+    log: SensorLog,
+    estimate: Estimate,
+    decimate_hz: float = 20.0,
+    nees: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
-    """The arrays of ``series.npz`` for one job (keys :data:`SERIES_KEYS`; see the module doc)."""
+    """The arrays of ``series.npz`` for one job (keys :data:`SERIES_KEYS`; see the module doc);
+    ``nees``: :func:`~fusion_arch.metrics.consistency.pose_nees` of the pair, if already computed."""
     truth = log.truth
     if truth is None:
         raise ValueError("job_series needs a log with truth (simulated); this log has none")
@@ -199,7 +203,7 @@ def job_series(
         raise ValueError(f"estimate has {estimate.runs} runs but the log has K={log.runs}")
     keep = decimation_indices(truth.t, decimate_hz)
     est_t = np.asarray(estimate.t, dtype=np.float64)
-    update_t, nees = pose_nees(log, estimate)
+    update_t, nees = pose_nees(log, estimate) if nees is None else nees
     series: dict[str, np.ndarray] = {
         "truth_t": truth.t[keep].astype(np.float64),
         "truth_pose": truth.pose[keep].astype(np.float64),
@@ -255,14 +259,23 @@ class SeriesMerger:
         self.nees: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.params: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def add(self, log: SensorLog, estimate: Estimate) -> None:
+    def add(
+        self,
+        log: SensorLog,
+        estimate: Estimate,
+        nees: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        """Add a chunk; ``nees``: its :func:`~fusion_arch.metrics.consistency.pose_nees`, if
+        already computed."""
         truth = log.truth
         if truth is None:
             raise ValueError("SeriesMerger needs a log with truth (simulated); this log has none")
+        if nees is None:
+            nees = pose_nees(log, estimate)
         if self.first is None:
-            self.first = job_series(log, estimate, self.decimate_hz)
+            self.first = job_series(log, estimate, self.decimate_hz, nees)
         self.runs += estimate.runs
-        _, nees = pose_nees(log, estimate)
+        _, nees = nees
         error = estimate.parameters - _true_parameters_at(
             log, truth, estimate.update_t, estimate.runs
         )

@@ -108,20 +108,25 @@ def _trajectory_columns(truth: Truth, estimate: Estimate) -> dict[str, np.ndarra
     return cols
 
 
-def compute_metrics(log: SensorLog, estimate: Estimate) -> pd.DataFrame:
+def compute_metrics(
+    log: SensorLog, estimate: Estimate, nees: np.ndarray | None = None
+) -> pd.DataFrame:
     """One row per run (index 0..K−1), the columns :data:`METRIC_COLUMNS` (:mod:`.registry`).
 
     ``final_heading_err_deg`` is signed (θ̂ − θ, wrapped); ``final_err_along_m`` /
     ``final_err_cross_m`` are signed along the truth direction of travel at the end and its left
     normal; ``rpe_trans_m_per_m`` is the RMSE of evo's RPE translation errors over consecutive
     1 m segments, divided by 1 m; ``nees_pose_mean`` is NaN for schemes without a covariance.
+    ``nees``: the (K, U) pose NEES of :func:`~fusion_arch.metrics.consistency.pose_nees` if the
+    caller has it already (it is the costly part: an eigen-decomposition per update and run).
     """
     truth = _check_inputs(log, estimate)
     k = estimate.runs
     cols = _trajectory_columns(truth, estimate)
     cols.pop("_finite")
     distance = float(cols.pop("_distance")[0])
-    _, nees = pose_nees(log, estimate)
+    if nees is None:
+        _, nees = pose_nees(log, estimate)
     cols["nees_pose_mean"] = finite_mean(nees, axis=1) if nees.size else np.full(k, np.nan)
     cols["nis_mean"] = nis_per_dof_mean(estimate)
     if estimate.update_t.size:
