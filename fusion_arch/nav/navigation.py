@@ -33,7 +33,6 @@ References: Nasir & Roth 2012 §2 (encoder/gyro/accelerometer kinematics); Boren
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -115,17 +114,14 @@ class NavTrajectory:
     states: np.ndarray
     increments: StepIncrements
     speed: np.ndarray
+    #: (K, J, 5) the block's raw integrals (:meth:`NavInputs.raw_integrals`), formed once by
+    #: :func:`propagate` for every kernel that reads them (navigation, block transition, rows)
+    raw: np.ndarray
 
     @property
     def final_state(self) -> np.ndarray:
         """(K, 5) state at the end of the block (the filter update time)."""
         return self.states[:, -1]
-
-    @functools.cached_property
-    def raw(self) -> np.ndarray:
-        """(K, J, 5) the block's raw integrals (:meth:`NavInputs.raw_integrals`), formed once
-        for the kernels that read them (block transition, heading and rate rows)."""
-        return self.inputs.raw_integrals()
 
     @property
     def previous_states(self) -> np.ndarray:
@@ -302,7 +298,13 @@ def propagate(
     position = s0[:, None, :2] + np.cumsum(arc_displacement(speed * dt, theta_before, turn), axis=1)
     states = np.concatenate([position, wrap_angle(theta_after)[..., None], velocity], axis=-1)
     return NavTrajectory(
-        inputs=inputs, parameters=p, initial_state=s0, states=states, increments=inc, speed=speed
+        inputs=inputs,
+        parameters=p,
+        initial_state=s0,
+        states=states,
+        increments=inc,
+        speed=speed,
+        raw=inputs.raw_integrals(),
     )
 
 
@@ -351,4 +353,5 @@ def _propagate_compiled(
         states=states,
         increments=increments,
         speed=speed,
+        raw=raw,
     )
