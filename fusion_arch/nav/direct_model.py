@@ -42,7 +42,7 @@ Cycle per filter interval (t_s, t_s + ΔT]:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -263,42 +263,21 @@ def aggregate_interval(block: NavInputs, min_coverage: float = 0.5) -> Aggregate
 
 @dataclass(frozen=True)
 class IntervalMeans:
-    """The :class:`AggregatedReadings` of every filter interval of a log at once: the fields
-    of those readings as (M,) or (K, M) arrays over the M intervals (the compass samples are
-    taken from each interval's block when :meth:`readings` assembles one)."""
+    """The :class:`AggregatedReadings` of every filter interval of a log at once: their start
+    times and durations (M,), and each per-run field of those readings (``encoder_left`` …
+    ``encoder_sample_factor``) as a (K, M) array over the M intervals in ``per_run`` (the
+    compass samples are taken from each interval's block when :meth:`readings` assembles one)."""
 
     start_time: np.ndarray
     duration: np.ndarray
-    encoder_left: np.ndarray
-    encoder_right: np.ndarray
-    gyro_rate: np.ndarray
-    accel_x: np.ndarray
-    accel_y: np.ndarray
-    encoder_coverage: np.ndarray
-    gyro_coverage: np.ndarray
-    accel_coverage: np.ndarray
-    encoder_available: np.ndarray
-    gyro_available: np.ndarray
-    accel_available: np.ndarray
-    encoder_sample_factor: np.ndarray
+    per_run: Mapping[str, np.ndarray]
 
     def readings(self, m: int, block: NavInputs) -> AggregatedReadings:
         """The readings of interval ``m``, whose nav steps are ``block``."""
         return AggregatedReadings(
             start_time=float(self.start_time[m]),
             duration=float(self.duration[m]),
-            encoder_left=self.encoder_left[:, m],
-            encoder_right=self.encoder_right[:, m],
-            gyro_rate=self.gyro_rate[:, m],
-            accel_x=self.accel_x[:, m],
-            accel_y=self.accel_y[:, m],
-            encoder_coverage=self.encoder_coverage[:, m],
-            gyro_coverage=self.gyro_coverage[:, m],
-            accel_coverage=self.accel_coverage[:, m],
-            encoder_available=self.encoder_available[:, m],
-            gyro_available=self.gyro_available[:, m],
-            accel_available=self.accel_available[:, m],
-            encoder_sample_factor=self.encoder_sample_factor[:, m],
+            **{name: values[:, m] for name, values in self.per_run.items()},
             compass_offset=np.asarray(block.compass_time - block.start_time, dtype=np.float64),
             compass_heading=np.where(block.compass_available, block.compass_heading, 0.0),
             compass_available=block.compass_available,
@@ -356,18 +335,20 @@ def aggregate_intervals(
     return IntervalMeans(
         start_time=inputs.time[starts] - inputs.dt[starts],
         duration=duration,
-        encoder_left=left,
-        encoder_right=right,
-        gyro_rate=gyro,
-        accel_x=ax,
-        accel_y=ay,
-        encoder_coverage=enc_cov,
-        gyro_coverage=gyro_cov,
-        accel_coverage=acc_cov,
-        encoder_available=enc_ok,
-        gyro_available=gyro_ok,
-        accel_available=acc_ok,
-        encoder_sample_factor=factor,
+        per_run=dict(
+            encoder_left=left,
+            encoder_right=right,
+            gyro_rate=gyro,
+            accel_x=ax,
+            accel_y=ay,
+            encoder_coverage=enc_cov,
+            gyro_coverage=gyro_cov,
+            accel_coverage=acc_cov,
+            encoder_available=enc_ok,
+            gyro_available=gyro_ok,
+            accel_available=acc_ok,
+            encoder_sample_factor=factor,
+        ),
     )
 
 
