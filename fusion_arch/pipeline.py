@@ -113,9 +113,9 @@ def _process_chunk(
     acc.scheme_wall_s += time.perf_counter() - wall0
     started = time.perf_counter()
     # the pose NEES (an eigen-decomposition per update and run) serves the table and the series
-    nees = pose_nees(log, estimate) if log.truth is not None else None
+    nees = pose_nees(log, estimate)[1] if log.truth is not None else None
     if log.truth is not None and acc.against == "truth":
-        metrics = compute_metrics(log, estimate, nees[1])
+        metrics = compute_metrics(log, estimate, nees)
         acc.alignment = {
             "requested": acc.align,
             "method": "none",

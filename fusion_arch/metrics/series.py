@@ -192,10 +192,11 @@ def job_series(
     log: SensorLog,
     estimate: Estimate,
     decimate_hz: float = 20.0,
-    nees: tuple[np.ndarray, np.ndarray] | None = None,
+    nees: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The arrays of ``series.npz`` for one job (keys :data:`SERIES_KEYS`; see the module doc);
-    ``nees``: :func:`~fusion_arch.metrics.consistency.pose_nees` of the pair, if already computed."""
+    ``nees``: the (K, U) pose NEES (:func:`~fusion_arch.metrics.consistency.pose_nees`), if the
+    caller has it already."""
     truth = log.truth
     if truth is None:
         raise ValueError("job_series needs a log with truth (simulated); this log has none")
@@ -203,7 +204,9 @@ def job_series(
         raise ValueError(f"estimate has {estimate.runs} runs but the log has K={log.runs}")
     keep = decimation_indices(truth.t, decimate_hz)
     est_t = np.asarray(estimate.t, dtype=np.float64)
-    update_t, nees = pose_nees(log, estimate) if nees is None else nees
+    if nees is None:
+        _, nees = pose_nees(log, estimate)
+    update_t = np.asarray(estimate.update_t, dtype=np.float64).copy()
     series: dict[str, np.ndarray] = {
         "truth_t": truth.t[keep].astype(np.float64),
         "truth_pose": truth.pose[keep].astype(np.float64),
@@ -263,19 +266,17 @@ class SeriesMerger:
         self,
         log: SensorLog,
         estimate: Estimate,
-        nees: tuple[np.ndarray, np.ndarray] | None = None,
+        nees: np.ndarray | None = None,
     ) -> None:
-        """Add a chunk; ``nees``: its :func:`~fusion_arch.metrics.consistency.pose_nees`, if
-        already computed."""
+        """Add a chunk; ``nees``: its (K, U) pose NEES, if the caller has it already."""
         truth = log.truth
         if truth is None:
             raise ValueError("SeriesMerger needs a log with truth (simulated); this log has none")
         if nees is None:
-            nees = pose_nees(log, estimate)
+            _, nees = pose_nees(log, estimate)
         if self.first is None:
             self.first = job_series(log, estimate, self.decimate_hz, nees)
         self.runs += estimate.runs
-        _, nees = nees
         error = estimate.parameters - _true_parameters_at(
             log, truth, estimate.update_t, estimate.runs
         )
