@@ -220,3 +220,12 @@ NOISE = ErrorStateNoise.from_random_walks(
     s_left=1e-5,
     b_compass=1e-4,
 )
+
+
+def assert_every_fallback(increments) -> None:
+    """The block's steps use every heading source (gyro, encoders, held), both speed sources
+    (encoders, INS) and every INS source (accelerometer, slaved, held): a dropout test reaches
+    every navigation mode."""
+    assert {0, 1, 2} <= set(np.unique(increments.heading_source))
+    assert {0, 1} <= set(np.unique(increments.speed_source))
+    assert {0, 1, 2} <= set(np.unique(increments.ins_source))

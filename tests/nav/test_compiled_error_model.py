@@ -8,7 +8,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from nav_test_support import NOISE, random_inputs, random_parameters, random_states
+from nav_test_support import (
+    NOISE,
+    assert_every_fallback,
+    random_inputs,
+    random_parameters,
+    random_states,
+)
 
 from fusion_arch.nav.arc import SERIES_LIMIT
 from fusion_arch.nav.error_model import (
@@ -38,10 +44,7 @@ def test_compiled_block_model_equals_the_numpy_route(
     half_turns = np.abs(trajectory.increments.heading_increment) / 2
     assert np.any(half_turns >= SERIES_LIMIT) == (dt > 0.1)
     if modes:
-        inc = trajectory.increments
-        assert {0, 1, 2} <= set(np.unique(inc.heading_source))
-        assert {0, 1} <= set(np.unique(inc.speed_source))
-        assert {0, 1, 2} <= set(np.unique(inc.ins_source))
+        assert_every_fallback(trajectory.increments)
     reference = accumulate(step_jacobians(trajectory), noise)
     compiled = block_error_model(trajectory, noise)
     for got, want in (

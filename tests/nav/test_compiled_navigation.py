@@ -8,7 +8,7 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
-from nav_test_support import random_inputs, random_parameters, random_states
+from nav_test_support import assert_every_fallback, random_inputs, random_parameters, random_states
 
 from fusion_arch.nav.arc import SERIES_LIMIT
 from fusion_arch.nav.navigation import StepIncrements, propagate
@@ -31,10 +31,7 @@ def test_compiled_navigation_equals_the_numpy_route(steps: int, modes: bool, dt:
     assert np.any(half_turns < SERIES_LIMIT)
     assert np.any(half_turns >= SERIES_LIMIT) == (dt > 0.1)
     if modes:
-        inc = want.increments
-        assert {0, 1, 2} <= set(np.unique(inc.heading_source))
-        assert {0, 1} <= set(np.unique(inc.speed_source))
-        assert {0, 1, 2} <= set(np.unique(inc.ins_source))
+        assert_every_fallback(want.increments)
     for got_array, want_array in (
         (got.states, want.states),
         (got.speed, want.speed),
