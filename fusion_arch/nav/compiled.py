@@ -485,7 +485,6 @@ def angular_rate_rows(
     dz_dp = np.empty(N_PARAMETERS)
     for k in range(runs):
         p, lp = parameters[k], lin_parameters[k]
-        track = (1.0 + p[S_TRACK]) * nominal_track
         lin_track = (1.0 + lp[S_TRACK]) * nominal_track
         half_difference = 0.5 * rate[k] * lin_track
         gyro_rate = (rate[k] - lp[B_GYRO]) / (1.0 + lp[S_GYRO])
@@ -496,11 +495,12 @@ def angular_rate_rows(
                 continue
             step = dt[j]
             span += step
-            # z: measured readings with the navigation's parameters
-            v_left = (1.0 + p[S_LEFT]) * raw[k, j, 0]
-            v_right = (1.0 + p[S_RIGHT]) * raw[k, j, 1]
-            gyro_turn = (1.0 + p[S_GYRO]) * raw[k, j, 2] + p[B_GYRO] * step
-            total += (v_right - v_left) / track * step - gyro_turn
+            # z: measured readings with the navigation's parameters (both sensors report)
+            r = raw[k, j]
+            _, w_enc, _, _, gyro_turn, _, _ = _corrected(
+                p, nominal_track, r[0], r[1], r[2], r[3], r[4], step, True, True, False
+            )
+            total += w_enc * step - gyro_turn
             # ∂(ω_enc Δt − Δθ_g)/∂p at the predicted readings (wheels and gyro turning at ω̂)
             left = (speed[k, j] - half_difference) / (1.0 + lp[S_LEFT])
             right = (speed[k, j] + half_difference) / (1.0 + lp[S_RIGHT])
