@@ -1,4 +1,9 @@
-"""Compiled (numba) loops of the numpy backend: the scalar-by-scalar sequential update.
+"""Compiled (numba) loops of the numpy backend: the sequential update's joint innovation
+statistics and its scalar-by-scalar rows.
+
+Joint statistics (:func:`joint_statistics`): S = H P Hᵀ + R and NIS = yᵀ S⁻¹ y of every run, from
+the prior, with S⁻¹ y by Gaussian elimination with partial pivoting (m ≤ a few rows) — what the
+sequential update reports and gates on.
 
 The maths is that of :mod:`fusion_arch.filters.base` (Simon 2006 §7.1, Joseph form after Bucy &
 Joseph 1968): for each run and each scalar row h with variance r, linearised at the prior x⁻::
@@ -37,7 +42,12 @@ import numpy as np
 
 from fusion_arch.jit import compiled
 
-__all__ = ["rows_arguments", "sequential_rows", "warm_up"]
+__all__ = [
+    "joint_statistics",
+    "rows_arguments",
+    "sequential_rows",
+    "warm_up",
+]
 
 
 @compiled
@@ -127,6 +137,60 @@ def sequential_rows(
     return x_out, P_out
 
 
+@compiled
+def joint_statistics(
+    P: np.ndarray, H: np.ndarray, R: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(S (K, m, m), NIS (K,)): S = H P Hᵀ + R and yᵀ S⁻¹ y of every run, for ``P`` (K, n, n),
+    ``H`` (K, m, n), ``R`` (K, m, m), ``y`` (K, m); S⁻¹ y by Gaussian elimination with partial
+    pivoting (a singular S gives a non-finite NIS)."""
+    runs, m, n = H.shape
+    S = np.empty((runs, m, m))
+    nis = np.empty(runs)
+    HP = np.empty((m, n))
+    A = np.empty((m, m))
+    b = np.empty(m)
+    for k in range(runs):
+        h = H[k]
+        for r in range(m):
+            for j in range(n):
+                acc = 0.0
+                for c in range(n):
+                    acc += h[r, c] * P[k, c, j]
+                HP[r, j] = acc
+        for r in range(m):
+            for c in range(m):
+                acc = 0.0
+                for j in range(n):
+                    acc += HP[r, j] * h[c, j]
+                S[k, r, c] = acc + R[k, r, c]
+        A[:, :] = S[k]
+        b[:] = y[k]
+        for c in range(m):  # forward elimination with partial pivoting
+            pivot = c
+            for r in range(c + 1, m):
+                if abs(A[r, c]) > abs(A[pivot, c]):
+                    pivot = r
+            if pivot != c:
+                for j in range(m):
+                    A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
+                b[c], b[pivot] = b[pivot], b[c]
+            for r in range(c + 1, m):
+                factor = A[r, c] / A[c, c]
+                for j in range(c, m):
+                    A[r, j] -= factor * A[c, j]
+                b[r] -= factor * b[c]
+        total = 0.0
+        for c in range(m - 1, -1, -1):  # back substitution: b ← S⁻¹ y
+            acc = b[c]
+            for j in range(c + 1, m):
+                acc -= A[c, j] * b[j]
+            b[c] = acc / A[c, c]
+            total += y[k, c] * b[c]
+        nis[k] = total
+    return S, nis
+
+
 def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """The arrays as float64, C-contiguous and writable (copies only where needed): the one
     layout :func:`sequential_rows` is compiled for."""
@@ -135,7 +199,9 @@ def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 
 @functools.cache
 def warm_up() -> None:
-    """Load (or compile) :func:`sequential_rows` once per process, outside any timed region."""
+    """Load (or compile) the kernels once per process, outside any timed region."""
+    one = np.ones((1, 1, 1))
+    joint_statistics(*rows_arguments(one, one, one, np.zeros((1, 1))))
     sequential_rows(
         *rows_arguments(
             np.zeros((1, 1)),

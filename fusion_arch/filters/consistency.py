@@ -13,8 +13,9 @@ N = T, or over runs and steps together (N = K·T).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
-from scipy.stats import chi2
 
 __all__ = ["chi2_band", "chi2_gate_threshold", "normalized_estimation_error_squared"]
 
@@ -27,14 +28,21 @@ def chi2_band(dof: int, runs: int, confidence: float = 0.95) -> tuple[float, flo
         raise ValueError(f"runs must be a positive integer, got {runs}")
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    from scipy.stats import chi2  # here: scipy.stats costs ≈ 0.8 s to import, every process
+
     total = int(dof) * int(runs)
     tail = 0.5 * (1.0 - confidence)
     low, high = chi2.ppf([tail, 1.0 - tail], total)
     return float(low) / int(runs), float(high) / int(runs)
 
 
+@functools.cache
 def chi2_gate_threshold(gate_probability: float, dof: int) -> float:
-    """NIS gate ``chi2.ppf(gate_probability, dof)``: a consistent filter passes with that chance."""
+    """NIS gate ``chi2.ppf(gate_probability, dof)``: a consistent filter passes with that chance.
+    Cached: the compass gate asks for the same threshold at every update (one ``chi2.ppf`` call
+    costs tens of µs)."""
+    from scipy.stats import chi2
+
     if not 0.0 < gate_probability < 1.0:
         raise ValueError(f"gate_probability must be in (0, 1), got {gate_probability}")
     if int(dof) != dof or dof < 1:

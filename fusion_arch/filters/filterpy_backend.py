@@ -18,15 +18,20 @@ Which filterpy routine computes what (filterpy 2.0.0, ``filterpy/kalman``):
   reported innovation, S and NIS (and the gate) come from the joint filterpy update above.
 
 This backend is the slow, obviously-correct reference the numpy backend is tested against.
+filterpy is imported when a kernel first runs, not with this module: it imports ``scipy.stats``
+(≈ 0.8 s), which every ``fusion-arch`` process would otherwise pay.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
-from filterpy.kalman import predict as filterpy_predict
 
 from fusion_arch.angles import wrap_angle
+
+if TYPE_CHECKING:
+    from filterpy.kalman import ExtendedKalmanFilter
 from fusion_arch.filters.base import (
     KalmanBackend,
     MeasurementProblem,
@@ -54,6 +59,8 @@ class FilterpyBackend(KalmanBackend):
         Q: np.ndarray,
         propagated_mean: np.ndarray | None,
     ) -> tuple[np.ndarray, np.ndarray]:
+        from filterpy.kalman import predict as filterpy_predict
+
         x_out, P_out = np.empty_like(x), np.empty_like(P)
         for run in range(x.shape[0]):
             x_run, P_run = filterpy_predict(x[run], P[run], F=per_run(F, run), Q=per_run(Q, run))
@@ -103,6 +110,8 @@ def _wrapped_residual(angle_components: tuple[int, ...]):
 
 def _joint_update(problem: MeasurementProblem, run: int) -> ExtendedKalmanFilter:
     """A scratch filterpy EKF holding run ``run``'s prior, after one joint update."""
+    from filterpy.kalman import ExtendedKalmanFilter
+
     n, m = problem.state_dim, problem.measurement_dim
     H = per_run(problem.measurement_matrix, run)
     h = problem.predicted_measurement
@@ -137,6 +146,8 @@ def _sequential_update(
     problem: MeasurementProblem, run: int, residual: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """filterpy ``update_sequential`` over the scalar components of one run (see module notes)."""
+    from filterpy.kalman import KalmanFilter
+
     n, m = problem.state_dim, problem.measurement_dim
     H = per_run(problem.measurement_matrix, run)
     x_prior = problem.mean[run]

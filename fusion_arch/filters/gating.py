@@ -15,8 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
 
+from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.gating import CompassGate
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import MeasurementRows
@@ -46,7 +46,7 @@ def innovation_gate(
     """True where a scalar innovation passes the χ²(1) gate ν²/S ≤ χ²₁(p) (all True if p is None)."""
     if probability is None:
         return np.ones(np.shape(innovation), dtype=bool)
-    return innovation**2 <= chi2.ppf(probability, 1) * variance
+    return innovation**2 <= chi2_gate_threshold(probability, 1) * variance
 
 
 def block_compass_index(compass_step: np.ndarray, steps: slice) -> np.ndarray:

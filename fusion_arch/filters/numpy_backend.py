@@ -21,6 +21,13 @@ Implementation notes:
   temporaries. It skips a run's scalar rows that are zero in H (rows without data: a dropped
   compass sample, a missing stream), whose step has zero gain and would only symmetrise P. It
   agrees with the former numpy row loop to ≈ 1e-16 relative (einsum sums in its own order).
+- Its joint statistics — S = H P Hᵀ + R and the NIS it reports and gates on — come from the
+  same compiled module (Gaussian elimination on S, no inverse), equal to the inverse route of
+  the joint update to round-off (``tests/filters/test_compiled_kernels.py``); timed against it
+  in the same run by ``test_bench_joint_statistics`` (n = 19, m = 4: 0.16× at K = 1, 0.64× at
+  K = 100, minimum times). A compiled F P Fᵀ over the non-zero entries of F (the error-state
+  transitions are mostly identity and zeros) was tried for the prediction and not kept: at
+  K = 100 it only matched batched BLAS (0.95×), at K = 1 it saved 4 µs of 15.
 - Runs that are not active are dropped before any arithmetic (NaN rows in their measurements are
   never touched) and scattered back unchanged.
 """
@@ -76,6 +83,12 @@ class NumpyBackend(KalmanBackend):
 
     def _update_sequential(self, problem: MeasurementProblem) -> UpdateResult:
         return _scatter(problem, _sequential_kernel)
+
+
+def _per_run(matrix: np.ndarray, runs: int) -> np.ndarray:
+    """A shared (a, b) model matrix repeated for each of ``runs``; a per-run one (K, a, b) as it
+    is (not a read-only broadcast view: the compiled kernels take writable arrays)."""
+    return matrix if matrix.ndim == 3 else np.repeat(matrix[None], runs, axis=0)
 
 
 Kernel = Callable[[MeasurementProblem], tuple[np.ndarray, ...]]
@@ -186,20 +199,18 @@ def _sequential_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
     :func:`fusion_arch.filters.compiled.sequential_rows`); diagnostics and gate from the joint
     NIS."""
     # imported here: numba's import (≈ 0.5 s) is paid only by a process that filters
-    from fusion_arch.filters.compiled import rows_arguments, sequential_rows
+    from fusion_arch.filters.compiled import joint_statistics, rows_arguments, sequential_rows
 
-    H, R = problem.measurement_matrix, problem.measurement_noise_covariance
-    runs, m, n = problem.runs, problem.measurement_dim, problem.state_dim
     y = _residual(problem)
-    _, S, _, nis = _innovation_statistics(problem, y)
+    P, H, R, y = rows_arguments(
+        problem.covariance,
+        _per_run(problem.measurement_matrix, problem.runs),
+        _per_run(problem.measurement_noise_covariance, problem.runs),
+        y,
+    )
+    S, nis = joint_statistics(P, H, R, y)
     x, P = sequential_rows(
-        *rows_arguments(
-            problem.mean,
-            problem.covariance,
-            y,
-            H if H.ndim == 3 else np.broadcast_to(H, (runs, m, n)),
-            np.broadcast_to(np.diagonal(R, axis1=-2, axis2=-1), (runs, m)),
-        )
+        *rows_arguments(problem.mean, P, y, H, np.diagonal(R, axis1=-2, axis2=-1))
     )
     accepted = _accepted(problem, nis)
     x, P = _keep_rejected(problem, accepted, x, P)

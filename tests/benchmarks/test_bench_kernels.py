@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fusion_arch.filters import make_backend
-from fusion_arch.filters.compiled import sequential_rows
+from fusion_arch.filters.compiled import joint_statistics, rows_arguments, sequential_rows
 
 STATE_DIM, MEASUREMENT_DIM = 15, 3
 
@@ -124,3 +124,36 @@ def test_bench_sequential_rows(benchmark, loop: str, runs: int) -> None:
     x_ref, P_ref = _numpy_row_loop(x, P, y, H, r)
     np.testing.assert_allclose(x_post, x_ref, rtol=0, atol=1e-12)
     np.testing.assert_allclose(P_post, P_ref, rtol=0, atol=1e-12)
+
+
+def _inverse_statistics(
+    P: np.ndarray, H: np.ndarray, R: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """S and the NIS by the joint update's route (numpy_backend._innovation_statistics): the
+    baseline the compiled elimination is timed against in the same run."""
+    HP = H @ P
+    S = HP @ np.swapaxes(H, 1, 2) + R
+    solution = np.linalg.inv(S) @ np.concatenate([HP, y[:, :, None]], axis=2)
+    return S, np.einsum("km,km->k", y, solution[:, :, -1])
+
+
+STATISTICS = {"compiled": joint_statistics, "inverse": _inverse_statistics}
+
+
+@pytest.mark.benchmark_case
+@pytest.mark.parametrize("runs", [1, 100])
+@pytest.mark.parametrize("route", sorted(STATISTICS))
+def test_bench_joint_statistics(benchmark, route: str, runs: int) -> None:
+    """The sequential update's joint S and NIS, n = 19 (the indirect schemes' state), m = 4."""
+    rng = np.random.default_rng(runs)
+    n, m = 19, 4
+    A = rng.standard_normal((runs, n, n))
+    P = A @ np.swapaxes(A, 1, 2) / n + np.eye(n)
+    H = rng.standard_normal((runs, m, n)) / np.sqrt(n)
+    R = np.repeat(0.1 * np.eye(m)[None], runs, axis=0)
+    y = rng.standard_normal((runs, m))
+    benchmark.group = f"joint statistics n=19 m=4 K={runs}"
+    S, nis = benchmark(STATISTICS[route], *rows_arguments(P, H, R, y))
+    S_ref, nis_ref = _inverse_statistics(P, H, R, y)
+    np.testing.assert_allclose(S, S_ref, rtol=0, atol=1e-13 * np.abs(S_ref).max())
+    np.testing.assert_allclose(nis, nis_ref, rtol=1e-11)

@@ -1,0 +1,45 @@
+"""The compiled joint statistics of the numpy backend's sequential update (S and the NIS by
+elimination, fusion_arch/filters/compiled.py) equal the explicit-inverse route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fusion_arch.filters.compiled import joint_statistics, rows_arguments
+
+
+def _spd(rng: np.random.Generator, runs: int, dim: int) -> np.ndarray:
+    a = rng.standard_normal((runs, dim, dim))
+    m = a @ np.swapaxes(a, 1, 2) / dim + np.eye(dim)
+    return 0.5 * (m + np.swapaxes(m, 1, 2))
+
+
+@pytest.mark.parametrize("m", [1, 2, 5])
+def test_joint_statistics_equal_explicit_inverse(m: int) -> None:
+    rng = np.random.default_rng(60 + m)
+    runs, n = 6, 15
+    P = _spd(rng, runs, n)
+    H = rng.standard_normal((runs, m, n)) / np.sqrt(n)
+    H[2, 0] = 0.0  # a row without data (variance 1 below)
+    R = _spd(rng, runs, m) * 0.3
+    R[2, 0, :] = R[2, :, 0] = 0.0
+    R[2, 0, 0] = 1.0
+    y = 3.0 * rng.standard_normal((runs, m))
+    S, nis = joint_statistics(*rows_arguments(P, H, R, y))
+    S_ref = H @ P @ np.swapaxes(H, 1, 2) + R
+    nis_ref = np.einsum("km,kmn,kn->k", y, np.linalg.inv(S_ref), y)
+    np.testing.assert_allclose(S, S_ref, rtol=0, atol=1e-13 * np.abs(S_ref).max())
+    np.testing.assert_allclose(nis, nis_ref, rtol=1e-11, atol=0)
+    assert np.all(nis > 0)
+
+
+def test_joint_statistics_pivot_on_a_permuted_system() -> None:
+    """A row order that needs pivoting (zero leading entry of S after elimination is avoided by
+    the pivot): still the inverse's NIS."""
+    P = np.zeros((1, 2, 2))
+    H = np.eye(2)[None]
+    R = np.array([[[0.0, 2.0], [2.0, 1.0]]])  # S = R: indefinite, S[0, 0] = 0
+    y = np.array([[1.0, -0.5]])
+    _, nis = joint_statistics(*rows_arguments(P, H, R, y))
+    np.testing.assert_allclose(nis, y[0] @ np.linalg.inv(R[0]) @ y[0], rtol=1e-14)
