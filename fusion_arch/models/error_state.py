@@ -245,8 +245,29 @@ class ErrorStateTransition:
         self.noise = noise
         self.tick_length_m = float(tick_length_m)
 
-    def block(self, trajectory: NavTrajectory) -> tuple[np.ndarray, np.ndarray]:
+    def block(
+        self, trajectory: NavTrajectory, compiled: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(Φ, Q_d) (K, 19, 19) of the block. ``compiled``: the count phases appended in one
+        numba call (:func:`fusion_arch.nav.compiled.count_phase_transition`); else by the numpy
+        route below, its reference (equal to round-off,
+        ``tests/nav/test_compiled_context_rows.py``)."""
         model = block_error_model(trajectory, self.noise)
+        if compiled:
+            from fusion_arch.nav.compiled import count_phase_transition  # numba: loaded on use
+
+            inputs = trajectory.inputs
+            return count_phase_transition(
+                model.transition,
+                model.process_noise,
+                np.ascontiguousarray(inputs.encoder_left, dtype=np.float64),
+                np.ascontiguousarray(inputs.encoder_right, dtype=np.float64),
+                np.ascontiguousarray(inputs.encoder_available, dtype=np.bool_),
+                np.ascontiguousarray(inputs.dt, dtype=np.float64),
+                np.ascontiguousarray(trajectory.parameters, dtype=np.float64),
+                np.ascontiguousarray(trajectory.final_state[:, THETA]),
+                phase_variance(self.tick_length_m),
+            )
         k = model.transition.shape[0]
         f_phase, g_phase = phase_transition(trajectory.inputs, self.tick_length_m)
         counting = g_phase[:, END, :].diagonal(axis1=1, axis2=2)  # (K, 2)

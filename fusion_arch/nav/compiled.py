@@ -22,6 +22,10 @@ linearisation the schemes use, one run at a time with scalars in place of (K, J)
 numpy functions stay the reference (checked against finite differences) and both give the same
 rows to round-off (``tests/nav/test_compiled_rows.py``, 1e-12, every sensor dropout).
 
+:func:`count_phase_transition` appends the four encoder count phases to Φ and Q_d as
+:meth:`fusion_arch.models.error_state.ErrorStateTransition.block` does (its numpy route, the
+reference: ``tests/nav/test_compiled_context_rows.py``, equal to round-off).
+
 Why compiled: at K = 1 the numpy routes cost hundreds of small array calls per update — the
 block model ≈ 18 %, the velocity and yaw-rate rows ≈ 40 % of an ``indirect_feedback`` update on
 ``waypoint_tour`` (cProfile of the bench's K = 1 case). Measured with
@@ -64,6 +68,7 @@ from fusion_arch.nav.parameters import (
 __all__ = [
     "angular_rate_rows",
     "block_transition",
+    "count_phase_transition",
     "heading_rows",
     "navigate",
     "velocity_rows",
@@ -670,6 +675,62 @@ def navigate(
     )
 
 
+@compiled
+def count_phase_transition(
+    phi_core: np.ndarray,
+    q_core: np.ndarray,
+    encoder_left: np.ndarray,
+    encoder_right: np.ndarray,
+    encoder_available: np.ndarray,
+    dt: np.ndarray,
+    parameters: np.ndarray,
+    heading: np.ndarray,
+    phase_variance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ (K, n + 4, n + 4), Q_d) of the core ``phi_core``, ``q_core`` (K, n, n) with the count
+    phases (ε_s,L, ε_s,R, ε_e,L, ε_e,R) appended (``models.count_phase``): ε_s ← ε_e; ε_e kept
+    by a wheel whose raw distance over the block (``encoder_left``/``encoder_right`` (K, J)
+    [rad/s] where ``encoder_available``, times ``dt`` (J,)) is zero, else fresh with variance
+    ``phase_variance`` [m²]; the block's distance error ½ (1 + s_w)(ε_e,w − ε_s,w) along the
+    final ``heading`` (K,) in the two position rows. ``parameters`` (K, 10)."""
+    runs, n = phi_core.shape[0], phi_core.shape[1]
+    size = n + 4
+    phi = np.zeros((runs, size, size))
+    q = np.zeros((runs, size, size))
+    g = np.zeros((4, 2))  # the noise input's non-zero rows: x, y, ε_e,L, ε_e,R
+    scales = np.empty(2)
+    counting = np.empty(2)
+    for k in range(runs):
+        left, right = 0.0, 0.0
+        for j in range(dt.shape[0]):
+            if encoder_available[k, j]:
+                left += encoder_left[k, j] * dt[j]
+                right += encoder_right[k, j] * dt[j]
+        counting[0] = 1.0 if left != 0.0 else 0.0
+        counting[1] = 1.0 if right != 0.0 else 0.0
+        scales[0], scales[1] = 1.0 + parameters[k, S_LEFT], 1.0 + parameters[k, S_RIGHT]
+        direction = (math.cos(heading[k]), math.sin(heading[k]))
+        for i in range(n):
+            for c in range(n):
+                phi[k, i, c] = phi_core[k, i, c]
+                q[k, i, c] = q_core[k, i, c]
+        for w in range(2):
+            start, end = n + w, n + 2 + w
+            phi[k, start, end] = 1.0
+            phi[k, end, end] = 1.0 - counting[w]
+            for i in range(2):
+                c_end = 0.5 * direction[i] * scales[w]
+                phi[k, i, end] = -c_end * counting[w]
+                g[i, w] = c_end * counting[w]
+            g[2 + w, w] = counting[w]
+            g[3 - w, w] = 0.0
+        rows = (0, 1, n + 2, n + 3)
+        for a in range(4):
+            for b in range(4):
+                q[k, rows[a], rows[b]] += phase_variance * (g[a, 0] * g[b, 0] + g[a, 1] * g[b, 1])
+    return phi, q
+
+
 @functools.cache
 def warm_up() -> None:
     """Load (or compile) the kernels once per process, outside any timed region."""
@@ -698,6 +759,17 @@ def warm_up() -> None:
         f((k, 10)), f((k, 10)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
+    count_phase_transition(
+        f((k, 15, 15)),
+        f((k, 15, 15)),
+        f((k, j)),
+        f((k, j)),
+        f((k, j)) == 0,
+        np.ones(j),
+        ones,
+        f(k),
+        1e-8,
+    )
     heading_rows(
         f(k),
         f((k, j)),

@@ -4,15 +4,23 @@ through the increment chain, with gyro, encoder and held heading steps in the bl
 (tests/models/test_models.py checks the query's Jacobian — now the compiled one — as the linear
 response to perturbed errors); and ``YawRateDifference.measure`` wires the compiled rate rows to
 the context as the numpy route would (linearisation-point parameters, the speed and rate the
-context predicts)."""
+context predicts); and the count phases appended to Φ and Q_d in one numba call
+(``ErrorStateTransition.block``) equal the numpy assembly."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from nav_test_support import random_inputs, random_parameters, random_states
+from nav_test_support import NOISE, random_inputs, random_parameters, random_states
 
-from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext, YawRateDifference
+from fusion_arch.models.error_state import (
+    ERROR_STATE,
+    ErrorStateContext,
+    ErrorStateTransition,
+    YawRateDifference,
+)
 from fusion_arch.nav.error_model import angular_rate_difference, predicted_rate_readings
 from fusion_arch.nav.navigation import propagate
 
@@ -66,3 +74,36 @@ def test_rate_model_rows_equal_the_numpy_route_at_the_context(steps: int, modes:
         rows.innovation, np.where(want.valid, want.difference - predicted, 0.0), atol=1e-12
     )
     assert np.abs(want.jacobian).max() > 0
+
+
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (12, True)])
+def test_compiled_count_phase_transition_equals_the_numpy_route(steps: int, modes: bool) -> None:
+    """Φ and Q_d with the count phases appended: a standing left wheel (run 1), a standing
+    robot (run 2), a wheel that turns back to where it was (run 3: zero net distance, no count)
+    and moving wheels, with dropouts."""
+    block = random_inputs(RUNS, steps, seed=97 + steps, modes=modes)
+    left, right = block.encoder_left.copy(), block.encoder_right.copy()
+    left[1] = 0.0
+    left[2] = right[2] = 0.0
+    if steps > 1:
+        right[3] = 0.0
+        right[3, :2] = [0.25 / block.dt[0], -0.25 / block.dt[1]]
+        available = block.encoder_available.copy()
+        available[3, :2] = True
+        block = replace(block, encoder_available=available)
+    block = replace(block, encoder_left=left, encoder_right=right)
+    parameters = random_parameters(RUNS, seed=98)
+    trajectory = propagate(random_states(RUNS, seed=99), block, parameters)
+    transition = ErrorStateTransition(NOISE, tick_length_m=2e-4)
+    want_phi, want_q = transition.block(trajectory, compiled=False)
+    got_phi, got_q = transition.block(trajectory)
+    np.testing.assert_allclose(got_phi, want_phi, rtol=0, atol=1e-15 * np.abs(want_phi).max())
+    np.testing.assert_allclose(got_q, want_q, rtol=0, atol=1e-15 * np.abs(want_q).max())
+    phases = slice(15, 19)
+    counting = np.abs(want_q[:, 17, 17]) > 0, np.abs(want_q[:, 18, 18]) > 0
+    assert not counting[0][1] and counting[1][1]  # the standing left wheel keeps its phase
+    assert not counting[0][2] and not counting[1][2]
+    assert counting[0][0] and counting[1][0]
+    if steps > 1:
+        assert not counting[1][3]
+    assert np.abs(want_phi[:, :2, phases]).max() > 0
