@@ -351,7 +351,12 @@ class VelocityDifference(MeasurementModel):
         along = 0.5 * per_sample
         return np.stack([along, along * self.across_variance_ratio], axis=1)
 
-    def measure(self, context: ErrorStateContext) -> MeasurementRows:
+    def measure(self, context: ErrorStateContext, compiled: bool = True) -> MeasurementRows:
+        """The two rows of the block. ``compiled``: in one numba call
+        (:func:`fusion_arch.nav.compiled.velocity_model_rows`); else by the numpy route below,
+        its reference (equal to round-off, ``tests/nav/test_compiled_context_rows.py``)."""
+        if compiled:
+            return self._compiled_rows(context)
         rows = predicted_velocity_difference(
             context.final_state,
             context.parameters,
@@ -362,6 +367,37 @@ class VelocityDifference(MeasurementModel):
         )
         rows = _along_across(rows, context.final_state[:, THETA])
         return _rows(rows, self.variance(context.block), context)
+
+    def _compiled_rows(self, context: ErrorStateContext) -> MeasurementRows:
+        from fusion_arch.nav.compiled import velocity_model_rows  # numba: loaded on first use
+
+        block = context.block
+        lin_state, lin_parameters = context.linearisation_point()
+        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        white = self.encoder_white_std
+        innovation, jacobian, variance, valid = velocity_model_rows(
+            f64(context.final_state),
+            f64(context.parameters),
+            f64(lin_state),
+            f64(lin_parameters),
+            context.trajectory.raw,
+            block.availability(),
+            f64(block.dt),
+            float(context.nominal_track_width_m),
+            f64(context.error),
+            self.encoder_speed_std**2 - white**2,
+            white**2,
+            float(white_speed_variance(white, np.ones(1, dtype=bool))[0]),
+            self.across_variance_ratio,
+        )
+        return MeasurementRows(
+            innovation=innovation,
+            jacobian=jacobian,
+            variance=variance,
+            valid=valid,
+            names=self.row_names,
+            sample=np.full(2, -1, dtype=np.intp),
+        )
 
 
 class YawRateDifference(MeasurementModel):
@@ -411,7 +447,12 @@ class YawRateDifference(MeasurementModel):
         white = 2.0 * white_variance * float(np.mean(block.dt)) / (track**2 * span)
         return (self.gyro_noise_density**2 / span + ticks + white)[:, None]
 
-    def measure(self, context: ErrorStateContext) -> MeasurementRows:
+    def measure(self, context: ErrorStateContext, compiled: bool = True) -> MeasurementRows:
+        """The row of the block. ``compiled``: in one numba call
+        (:func:`fusion_arch.nav.compiled.rate_model_rows`); else by the numpy route below, its
+        reference (equal to round-off, ``tests/nav/test_compiled_context_rows.py``)."""
+        if compiled:
+            return self._compiled_rows(context)
         block = context.block
         _, parameters = context.linearisation_point()
         rows = predicted_angular_rate_difference(
@@ -431,6 +472,43 @@ class YawRateDifference(MeasurementModel):
         phases = np.where(whole[:, None], columns, 0.0)[:, None, :]
         variance = self.variance(block, context.nominal_track_width_m, parameters, whole)
         return _rows(rows, variance, context, phases)
+
+    def _compiled_rows(self, context: ErrorStateContext) -> MeasurementRows:
+        from fusion_arch.nav.compiled import rate_model_rows  # numba: loaded on first use
+
+        block, trajectory = context.block, context.trajectory
+        _, lin_parameters = context.linearisation_point()
+        previous_rate = context.previous_rate
+        if previous_rate is None:
+            previous_rate = np.zeros(block.runs)
+        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        innovation, jacobian, variance, valid = rate_model_rows(
+            f64(context.parameters),
+            f64(lin_parameters),
+            trajectory.raw,
+            block.availability(),
+            f64(block.dt),
+            f64(trajectory.previous_states),
+            f64(trajectory.states),
+            f64(trajectory.increments.heading_increment),
+            np.ascontiguousarray(trajectory.increments.ins_source, dtype=np.int8),
+            f64(trajectory.initial_state),
+            f64(context.error),
+            f64(previous_rate),
+            float(context.nominal_track_width_m),
+            self.gyro_noise_density,
+            self.encoder_tick_m,
+            self.encoder_white_std**2,
+            float(white_speed_variance(self.encoder_white_std, np.ones(1, dtype=bool))[0]),
+        )
+        return MeasurementRows(
+            innovation=innovation,
+            jacobian=jacobian,
+            variance=variance,
+            valid=valid,
+            names=self.row_names,
+            sample=np.full(1, -1, dtype=np.intp),
+        )
 
 
 def _along_across(rows: ErrorMeasurement, heading: np.ndarray) -> ErrorMeasurement:

@@ -22,6 +22,15 @@ linearisation the schemes use, one run at a time with scalars in place of (K, J)
 numpy functions stay the reference (checked against finite differences) and both give the same
 rows to round-off (``tests/nav/test_compiled_rows.py``, 1e-12, every sensor dropout).
 
+:func:`rate_model_rows` is the whole yaw-rate measurement of the indirect schemes,
+:meth:`fusion_arch.models.error_state.YawRateDifference.measure` (its numpy route, the
+reference: ``tests/nav/test_compiled_context_rows.py``): the speed and rate the context predicts,
+the rows above, the count-phase columns and the row's noise variance.
+
+:func:`velocity_model_rows` is likewise the whole velocity measurement,
+:meth:`fusion_arch.models.error_state.VelocityDifference.measure`: the rows above turned into
+along/across-heading rows, their noise variances and the innovation.
+
 :func:`count_phase_transition` appends the four encoder count phases to Φ and Q_d as
 :meth:`fusion_arch.models.error_state.ErrorStateTransition.block` does (its numpy route, the
 reference: ``tests/nav/test_compiled_context_rows.py``, equal to round-off).
@@ -71,6 +80,8 @@ __all__ = [
     "count_phase_transition",
     "heading_rows",
     "navigate",
+    "rate_model_rows",
+    "velocity_model_rows",
     "velocity_rows",
     "warm_up",
 ]
@@ -519,6 +530,168 @@ def angular_rate_rows(
             for i in range(N_PARAMETERS):
                 h[k, 0, 5 + i] = -dz_dp[i] / span
     return z, h, valid
+
+
+@compiled
+def _still(left: np.ndarray, right: np.ndarray, available: np.ndarray) -> bool:
+    """Every available wheel reading of the run's block is exactly zero, and it has one
+    (``models.base.wheels_still``)."""
+    any_available = False
+    for j in range(left.shape[0]):
+        if available[j, 0]:
+            any_available = True
+            if left[j] != 0.0 or right[j] != 0.0:
+                return False
+    return any_available
+
+
+@compiled
+def rate_model_rows(
+    parameters: np.ndarray,
+    lin_parameters: np.ndarray,
+    raw: np.ndarray,
+    available: np.ndarray,
+    dt: np.ndarray,
+    previous_states: np.ndarray,
+    states: np.ndarray,
+    heading_increment: np.ndarray,
+    ins_source: np.ndarray,
+    initial_state: np.ndarray,
+    error: np.ndarray,
+    previous_rate: np.ndarray,
+    nominal_track: float,
+    gyro_noise_density: float,
+    tick_length: float,
+    white_variance: float,
+    still_white_variance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation (K, 1), H (K, 1, n), variance (K, 1), valid (K, 1)) of the indirect yaw-rate
+    row (``YawRateDifference.measure``), n = 15 + 4 count phases.
+
+    The predicted speed per step is the INS velocity, corrected by the prior error mean
+    ``error`` (K, n), at the mid-step heading — the block-start INS speed on steps whose INS is
+    not integrated — (``ErrorStateContext.predicted_speed_and_rate``), the rate the previous
+    block's (``previous_rate`` (K,)); z and the 15 error columns are :func:`angular_rate_rows`';
+    the count-phase columns (−(1+s_L), 1+s_R, 1+s_L, −(1+s_R))/(b ΔT) where the row spans the
+    whole block (``count_phase.encoder_rate_columns``); the variance N_g²/ΔT, the ticks'
+    2(ℓ²/6)/(b ΔT)² where they are not modelled by the phases, and the white wheel noise
+    2 σ_w² mean(Δt)/(b² ΔT) at ``still_white_variance`` where the block stands still. The
+    innovation is z − H δ̂⁻; invalid rows are zero."""
+    runs, steps = heading_increment.shape
+    n = error.shape[1]
+    speed = np.empty((runs, steps))
+    for k in range(runs):
+        start = initial_state[k]
+        start_speed = (start[3] + error[k, 3]) * math.cos(start[2]) + (
+            start[4] + error[k, 4]
+        ) * math.sin(start[2])
+        for j in range(steps):
+            if ins_source[k, j] == INS_ACCELEROMETER:
+                mid = previous_states[k, j, 2] + 0.5 * heading_increment[k, j]
+                vx = 0.5 * (previous_states[k, j, 3] + states[k, j, 3]) + error[k, 3]
+                vy = 0.5 * (previous_states[k, j, 4] + states[k, j, 4]) + error[k, 4]
+                speed[k, j] = vx * math.cos(mid) + vy * math.sin(mid)
+            else:
+                speed[k, j] = start_speed
+    z, h, valid = angular_rate_rows(
+        parameters, lin_parameters, raw, available, dt, speed, previous_rate, nominal_track
+    )
+    span = 0.0
+    for j in range(steps):
+        span += dt[j]
+    mean_dt = span / steps
+    innovation = np.zeros((runs, 1))
+    jacobian = np.zeros((runs, 1, n))
+    variance = np.empty((runs, 1))
+    for k in range(runs):
+        lp = lin_parameters[k]
+        track = (1.0 + lp[S_TRACK]) * nominal_track
+        whole = True
+        for j in range(steps):
+            if not (available[k, j, 0] and available[k, j, 1]):
+                whole = False
+        still = _still(raw[k, :, 0], raw[k, :, 1], available[k])
+        white = still_white_variance if still else white_variance
+        ticks = 0.0 if whole else 2.0 * tick_length**2 / 6.0 / (track * span) ** 2
+        variance[k, 0] = (
+            gyro_noise_density**2 / span + ticks + 2.0 * white * mean_dt / (track**2 * span)
+        )
+        if not valid[k, 0]:
+            continue
+        row = jacobian[k, 0]
+        for i in range(15):
+            row[i] = h[k, 0, i]
+        if whole:
+            per = 1.0 / (track * span)
+            row[15] = -(1.0 + lp[S_LEFT]) * per
+            row[16] = (1.0 + lp[S_RIGHT]) * per
+            row[17] = (1.0 + lp[S_LEFT]) * per
+            row[18] = -(1.0 + lp[S_RIGHT]) * per
+        predicted = 0.0
+        for i in range(n):
+            predicted += row[i] * error[k, i]
+        innovation[k, 0] = z[k, 0] - predicted
+    return innovation, jacobian, variance, valid
+
+
+@compiled
+def velocity_model_rows(
+    state: np.ndarray,
+    parameters: np.ndarray,
+    lin_state: np.ndarray,
+    lin_parameters: np.ndarray,
+    raw: np.ndarray,
+    available: np.ndarray,
+    dt: np.ndarray,
+    nominal_track: float,
+    error: np.ndarray,
+    tick_variance: float,
+    white_variance: float,
+    still_white_variance: float,
+    across_variance_ratio: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation (K, 2), H (K, 2, n), variance (K, 2), valid (K, 2)) of the indirect velocity
+    rows (``VelocityDifference.measure``), n = 15 + 4 count phases (zero columns here).
+
+    z and H of the block's last step by :func:`velocity_rows` (``raw`` (K, J, 5), ``available``
+    (K, J, 3), ``dt`` (J,) of the whole block), turned by Rᵀ(θ_f) into along/across-heading
+    rows; variances ½ σ² and ½ ρ σ² with the per-sample wheel-speed variance σ² =
+    ``tick_variance`` + the white part, at ``still_white_variance`` where the block stands still
+    (``models.base.speed_sample_variance``); the innovation is z − H δ̂⁻ (``error`` (K, n)),
+    invalid rows are zero."""
+    runs, steps = raw.shape[0], raw.shape[1]
+    n = error.shape[1]
+    last = steps - 1
+    z, h, valid = velocity_rows(
+        state,
+        parameters,
+        lin_state,
+        lin_parameters,
+        np.ascontiguousarray(raw[:, last]),
+        np.ascontiguousarray(available[:, last]),
+        dt[last],
+        nominal_track,
+    )
+    innovation = np.zeros((runs, 2))
+    jacobian = np.zeros((runs, 2, n))
+    variance = np.empty((runs, 2))
+    for k in range(runs):
+        still = _still(raw[k, :, 0], raw[k, :, 1], available[k])
+        along = 0.5 * (tick_variance + (still_white_variance if still else white_variance))
+        variance[k, 0], variance[k, 1] = along, along * across_variance_ratio
+        c, s = math.cos(state[k, 2]), math.sin(state[k, 2])
+        for row in range(2):
+            if not valid[k, row]:
+                continue
+            a, b = (c, s) if row == 0 else (-s, c)
+            difference = a * z[k, 0] + b * z[k, 1]
+            predicted = 0.0
+            for i in range(15):
+                value = a * h[k, 0, i] + b * h[k, 1, i]
+                jacobian[k, row, i] = value
+                predicted += value * error[k, i]
+            innovation[k, row] = difference - predicted
+    return innovation, jacobian, variance, valid
 
 
 @compiled

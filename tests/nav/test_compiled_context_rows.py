@@ -19,6 +19,7 @@ from fusion_arch.models.error_state import (
     ERROR_STATE,
     ErrorStateContext,
     ErrorStateTransition,
+    VelocityDifference,
     YawRateDifference,
 )
 from fusion_arch.nav.error_model import angular_rate_difference, predicted_rate_readings
@@ -27,8 +28,15 @@ from fusion_arch.nav.navigation import propagate
 RUNS = 6
 
 
-def _context(steps: int, modes: bool, error_std: float = 0.0) -> ErrorStateContext:
+def _context(
+    steps: int, modes: bool, error_std: float = 0.0, standing: bool = False
+) -> ErrorStateContext:
+    """A propagated block; ``standing``: run 1's wheels read exactly zero."""
     block = random_inputs(RUNS, steps, seed=91 + steps, modes=modes)
+    if standing:
+        left, right = block.encoder_left.copy(), block.encoder_right.copy()
+        left[1] = right[1] = 0.0
+        block = replace(block, encoder_left=left, encoder_right=right)
     parameters = random_parameters(RUNS, seed=92)
     trajectory = propagate(random_states(RUNS, seed=93), block, parameters)
     if modes:
@@ -107,3 +115,54 @@ def test_compiled_count_phase_transition_equals_the_numpy_route(steps: int, mode
     if steps > 1:
         assert not counting[1][3]
     assert np.abs(want_phi[:, :2, phases]).max() > 0
+
+
+def _assert_rows_equal(got, want) -> None:
+    np.testing.assert_array_equal(got.valid, want.valid)
+    assert got.names == want.names
+    np.testing.assert_array_equal(got.sample, want.sample)
+    for field in ("innovation", "jacobian", "variance"):
+        a, b = np.asarray(getattr(got, field)), np.asarray(getattr(want, field))
+        assert a.shape == b.shape, field
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max(), err_msg=field)
+
+
+@pytest.mark.parametrize(
+    ("steps", "modes", "standing"), [(1, False, False), (12, False, True), (40, True, False)]
+)
+def test_compiled_rate_model_equals_the_numpy_route(
+    steps: int, modes: bool, standing: bool
+) -> None:
+    """The whole yaw-rate measurement in one numba call: z, H with the count-phase columns, the
+    noise variance (ticks where the row does not span the block, the standstill figure where
+    every wheel reads zero) and the innovation z − H δ̂⁻."""
+    context = _context(steps, modes, error_std=0.01, standing=standing)
+    model = YawRateDifference(0.003, 2e-4, 0.01)
+    want = model.measure(context, compiled=False)
+    _assert_rows_equal(model.measure(context), want)
+    assert np.all(want.jacobian[0, 0, 15:] != 0)  # run 0 spans its block: phase columns
+    if modes:  # dropouts: rows that do not span the block, ticks as white noise
+        assert np.any(np.all(want.jacobian[1:, 0, 15:] == 0, axis=1) & want.valid[1:, 0])
+    if standing:
+        assert want.variance[1, 0] < want.variance[0, 0]
+    without_rate = replace(context, previous_rate=None)
+    _assert_rows_equal(model.measure(without_rate), model.measure(without_rate, compiled=False))
+
+
+@pytest.mark.parametrize(
+    ("steps", "modes", "standing"), [(1, False, False), (12, False, True), (40, True, False)]
+)
+def test_compiled_velocity_model_equals_the_numpy_route(
+    steps: int, modes: bool, standing: bool
+) -> None:
+    """The whole velocity measurement in one numba call: along/across rows, their variances
+    (the standstill figure where every wheel reads zero) and the innovation z − H δ̂⁻."""
+    context = _context(steps, modes, error_std=0.01, standing=standing)
+    model = VelocityDifference(0.02, 0.5, 0.01)
+    want = model.measure(context, compiled=False)
+    _assert_rows_equal(model.measure(context), want)
+    assert np.abs(want.jacobian[want.valid]).max() > 0
+    if modes:
+        assert not want.valid.all()
+    if standing:
+        assert want.variance[1, 0] < want.variance[0, 0]
