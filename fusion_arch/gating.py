@@ -198,9 +198,23 @@ class CompassGate:
 
 
 def _repeated_while_turning(
-    heading: np.ndarray, field_heading: np.ndarray, tolerance: float
+    heading: np.ndarray, field_heading: np.ndarray, tolerance: float, compiled: bool = True
 ) -> np.ndarray:
-    """(K, C) the compass repeats its value while the field heading turned > tolerance."""
+    """(K, C) the compass repeats its value while the field heading turned > tolerance.
+
+    A scan over the samples (the field heading unwrapped as it goes, the compass value and the
+    field heading when it last changed). ``compiled``: in one numba loop
+    (:func:`fusion_arch.filters.compiled.repeated_while_turning`: a Python loop over an hour's
+    36,000 compass samples cost ≈ 4 s); else the numpy loop below, its reference (equal,
+    ``tests/test_gating.py``)."""
+    if compiled:
+        from fusion_arch.filters.compiled import repeated_while_turning  # numba: on first use
+
+        return repeated_while_turning(
+            np.ascontiguousarray(heading, dtype=np.float64),
+            np.ascontiguousarray(field_heading, dtype=np.float64),
+            float(tolerance),
+        )
     runs, samples = heading.shape
     stuck = np.zeros((runs, samples), dtype=bool)
     value = np.full(runs, np.nan)
@@ -241,12 +255,12 @@ def _nearest_samples(
 
 
 def _apply_min_healthy(t: np.ndarray, healthy: np.ndarray, min_healthy_s: float) -> np.ndarray:
+    """(K, C) healthy samples whose healthy streak has lasted ``min_healthy_s`` [s] (t − t of
+    the streak's first sample); a run healthy since its first sample is accepted at once."""
     if min_healthy_s <= 0:
         return healthy
-    accepted = np.zeros_like(healthy)
-    since = np.full(healthy.shape[0], -np.inf)  # healthy since the start: accept at once
-    for c in range(t.size):
-        h = healthy[:, c]
-        since = np.where(~h, np.inf, np.where(np.isposinf(since), t[c], since))
-        accepted[:, c] = h & (t[c] - since >= min_healthy_s)
-    return accepted
+    index = np.arange(t.size)
+    last_bad = np.maximum.accumulate(np.where(healthy, -1, index[None, :]), axis=1)
+    streak_start = np.minimum(last_bad + 1, t.size - 1)
+    since = np.where(last_bad < 0, -np.inf, t[streak_start])
+    return healthy & (t[None, :] - since >= min_healthy_s)

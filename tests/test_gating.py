@@ -10,7 +10,12 @@ import pytest
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
-from fusion_arch.gating import CompassGate, GatingError, _apply_min_healthy
+from fusion_arch.gating import (
+    CompassGate,
+    GatingError,
+    _apply_min_healthy,
+    _repeated_while_turning,
+)
 from fusion_arch.simulation import simulate
 from fusion_arch.truth_sampling import disturbance_at
 
@@ -57,6 +62,49 @@ def test_min_healthy_time_delays_reacceptance() -> None:
     np.testing.assert_array_equal(_apply_min_healthy(t, healthy, 0.0), healthy)
     expected = np.array([[1, 1, 0, 0, 0, 1, 1, 0, 0, 0]], dtype=bool)
     np.testing.assert_array_equal(_apply_min_healthy(t, healthy, 1.0), expected)
+
+
+def _min_healthy_loop(t: np.ndarray, healthy: np.ndarray, min_healthy_s: float) -> np.ndarray:
+    """The streak rule written as the sample-by-sample scan it states."""
+    accepted = np.zeros_like(healthy)
+    since = np.full(healthy.shape[0], -np.inf)  # healthy since the start: accept at once
+    for c in range(t.size):
+        h = healthy[:, c]
+        since = np.where(~h, np.inf, np.where(np.isposinf(since), t[c], since))
+        accepted[:, c] = h & (t[c] - since >= min_healthy_s)
+    return accepted
+
+
+def test_min_healthy_time_equals_the_sample_scan_on_random_streaks() -> None:
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.05, 0.15, 400))
+    healthy = rng.uniform(size=(7, 400)) < 0.93
+    healthy[0] = True  # healthy from the start: accepted at once
+    healthy[1, :50] = False
+    for seconds in (0.3, 1.0, 4.0):
+        want = _min_healthy_loop(t, healthy, seconds)
+        np.testing.assert_array_equal(_apply_min_healthy(t, healthy, seconds), want)
+        assert 0 < want[2:].sum() < healthy[2:].sum()
+
+
+def test_stuck_compass_scan_compiled_equals_the_numpy_loop() -> None:
+    """Compass values held while the field turns (stuck), NaN gaps in both streams, field
+    headings across ±π (the unwrapping): the compiled scan flags exactly the same samples."""
+    rng = np.random.default_rng(8)
+    runs, samples = 5, 600
+    field = np.cumsum(rng.normal(0.0, 0.05, (runs, samples)), axis=1) + 3.0
+    field = np.angle(np.exp(1j * field))
+    heading = field + rng.normal(0.0, 0.01, (runs, samples))
+    for k in range(runs):
+        for start in rng.integers(0, samples - 60, 4):
+            heading[k, start : start + rng.integers(5, 60)] = heading[k, start]  # stuck
+    heading[rng.uniform(size=heading.shape) < 0.03] = np.nan
+    field[rng.uniform(size=field.shape) < 0.03] = np.nan
+    field[2, :10] = np.nan  # no field at the start
+    tolerance = np.radians(2.0)
+    want = _repeated_while_turning(heading, field, tolerance, compiled=False)
+    np.testing.assert_array_equal(_repeated_while_turning(heading, field, tolerance), want)
+    assert 0 < want.sum() < want.size
 
 
 def test_magnetometer_gate_without_magnetometer_is_a_clear_error(corridor_log) -> None:

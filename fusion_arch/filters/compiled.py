@@ -37,6 +37,7 @@ reference the numpy backend is tested equal to (1e-9, ``tests/filters``).
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -44,6 +45,7 @@ from fusion_arch.jit import compiled
 
 __all__ = [
     "joint_statistics",
+    "repeated_while_turning",
     "rows_arguments",
     "sequential_rows",
     "warm_up",
@@ -191,16 +193,61 @@ def joint_statistics(
     return S, nis
 
 
+@compiled
+def _wrapped(angle: float) -> float:
+    """The angle in (−π, π] as atan2(sin, cos) (``np.angle(np.exp(1j · angle))``)."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@compiled
+def repeated_while_turning(
+    heading: np.ndarray, field_heading: np.ndarray, tolerance: float
+) -> np.ndarray:
+    """(K, C) bool of ``fusion_arch.gating._repeated_while_turning`` (its numpy loop the
+    reference): the compass ``heading`` (K, C) [rad] repeats its last value while the field
+    heading (unwrapped over the samples, NaN gaps held) turned by more than ``tolerance``
+    [rad] since that value appeared."""
+    runs, samples = heading.shape
+    stuck = np.zeros((runs, samples), dtype=np.bool_)
+    for k in range(runs):
+        value, field_at_value, field_now = np.nan, np.nan, np.nan
+        for c in range(samples):
+            if math.isfinite(field_now):
+                step = _wrapped(field_heading[k, c] - _wrapped(field_now))
+                field_now += step if math.isfinite(step) else 0.0
+            else:
+                field_now = field_heading[k, c]
+            same = heading[k, c] == value
+            if not same and math.isfinite(heading[k, c]):
+                value, field_at_value = heading[k, c], field_now
+            stuck[k, c] = same and abs(field_now - field_at_value) > tolerance
+    return stuck
+
+
 def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """The arrays as float64, C-contiguous and writable (copies only where needed): the one
     layout :func:`sequential_rows` is compiled for."""
-    return tuple(np.require(a, dtype=np.float64, requirements="CW") for a in arrays)
+    return tuple(_float64_writable(a) for a in arrays)
+
+
+def _float64_writable(array: np.ndarray) -> np.ndarray:
+    """``np.require(array, np.float64, "CW")`` in three attribute checks (np.require costs a
+    dozen Python calls, and this runs on every array of every update)."""
+    if (
+        type(array) is np.ndarray
+        and array.dtype == np.float64
+        and array.flags.c_contiguous
+        and array.flags.writeable
+    ):
+        return array
+    return np.array(array, dtype=np.float64, order="C")
 
 
 @functools.cache
 def warm_up() -> None:
     """Load (or compile) the kernels once per process, outside any timed region."""
     one = np.ones((1, 1, 1))
+    repeated_while_turning(np.zeros((1, 1)), np.zeros((1, 1)), 0.1)
     joint_statistics(*rows_arguments(one, one, one, np.zeros((1, 1))))
     sequential_rows(
         *rows_arguments(
