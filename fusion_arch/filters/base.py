@@ -230,6 +230,32 @@ class KalmanBackend(abc.ABC):
         _check_diagonal(problem.measurement_noise_covariance, problem.active)
         return self._update_sequential(problem)
 
+    def update_rows(
+        self,
+        mean: np.ndarray,
+        covariance: np.ndarray,
+        innovation: np.ndarray,
+        measurement_matrix: np.ndarray,
+        variances: np.ndarray,
+    ) -> UpdateResult:
+        """Sequential update of m independent scalar rows whose innovations are given.
+
+        ``innovation`` y = z − h(x⁻) (K, m), ``measurement_matrix`` H (m, n) or (K, m, n),
+        ``variances`` (K, m) the diagonal of R: the rows a filtering scheme's measurement models
+        produce. Every run is active, no component is an angle (the models wrap their own
+        residuals) and there is no gate. The result is :meth:`update_sequential`'s with R =
+        diag(``variances``) and h = z − y, which is how this default computes it; a backend may
+        do it without forming R.
+        """
+        y = np.asarray(innovation, dtype=np.float64)
+        r = _check_array("variances", variances, y.shape)
+        R = np.zeros((*r.shape, r.shape[1]))
+        index = np.arange(r.shape[1])
+        R[:, index, index] = r
+        return self.update_sequential(
+            mean, covariance, y, measurement_matrix, R, predicted_measurement=np.zeros_like(y)
+        )
+
     @abc.abstractmethod
     def _predict(
         self,

@@ -43,6 +43,9 @@ from fusion_arch.filters.base import (
     KalmanBackend,
     MeasurementProblem,
     UpdateResult,
+    _check_array,
+    _check_matrix,
+    _check_state,
     inactive_result,
     symmetrise,
 )
@@ -80,6 +83,33 @@ class NumpyBackend(KalmanBackend):
 
     def _update(self, problem: MeasurementProblem) -> UpdateResult:
         return _scatter(problem, _joint_kernel)
+
+    def update_rows(
+        self,
+        mean: np.ndarray,
+        covariance: np.ndarray,
+        innovation: np.ndarray,
+        measurement_matrix: np.ndarray,
+        variances: np.ndarray,
+    ) -> UpdateResult:
+        """:meth:`KalmanBackend.update_rows` straight into the compiled statistics and rows (no
+        R to form and check, no residual, no run selection: every run is active)."""
+        from fusion_arch.filters.compiled import joint_statistics, rows_arguments, sequential_rows
+
+        x, P = _check_state(mean, covariance)
+        runs, n = x.shape
+        y = np.asarray(innovation, dtype=np.float64)
+        if y.ndim != 2 or y.shape[0] != runs or y.shape[1] < 1:
+            raise ValueError(f"innovation must have shape ({runs}, m) with m >= 1, got {y.shape}")
+        m = y.shape[1]
+        H = _check_matrix("measurement_matrix", measurement_matrix, runs, (m, n))
+        r = _check_array("variances", variances, (runs, m))
+        x, P, y, H, r = rows_arguments(x, P, y, _per_run(H, runs), r)
+        R = np.zeros((runs, m, m))
+        R[:, np.arange(m), np.arange(m)] = r
+        S, nis = joint_statistics(P, H, R, y)
+        x_post, P_post = sequential_rows(x, P, y, H, r)
+        return UpdateResult(x_post, P_post, y.copy(), S, nis, np.ones(runs, dtype=bool))
 
     def _update_sequential(self, problem: MeasurementProblem) -> UpdateResult:
         return _scatter(problem, _sequential_kernel)

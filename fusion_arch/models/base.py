@@ -186,12 +186,16 @@ class MeasurementRows:
             valid=valid,
         )
 
+    def noise_variances(self) -> np.ndarray:
+        """(K, m) the diagonal of R; rows without data get variance 1 (their H is zero)."""
+        return np.where(self.valid, self.variance, 1.0)
+
     def noise_covariance(self) -> np.ndarray:
-        """(K, m, m) diagonal R; rows without data get variance 1 (their H is zero)."""
+        """(K, m, m) diagonal R (:meth:`noise_variances`)."""
         k, m = self.valid.shape
         r = np.zeros((k, m, m))
         idx = np.arange(m)
-        r[:, idx, idx] = np.where(self.valid, self.variance, 1.0)
+        r[:, idx, idx] = self.noise_variances()
         return r
 
     @staticmethod

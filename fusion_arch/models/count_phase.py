@@ -87,10 +87,36 @@ def encoder_rate_columns(
 
 
 def with_count_phases(
-    transition: np.ndarray, process_noise: np.ndarray, block: NavInputs, tick_length_m: float
+    transition: np.ndarray,
+    process_noise: np.ndarray,
+    block: NavInputs,
+    tick_length_m: float,
+    compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A core transition F (K, n, n) and noise Q ((K,) n, n) with the count phases appended as
-    the last four states (:func:`phase_transition`), no coupling between them."""
+    the last four states (:func:`phase_transition`), no coupling between them. ``compiled``:
+    one numba call (:func:`fusion_arch.nav.compiled.count_phase_transition` without position
+    coupling); else the numpy route below, its reference (equal,
+    ``tests/nav/test_compiled_context_rows.py``)."""
+    if compiled:
+        from fusion_arch.nav.compiled import count_phase_transition  # numba: on first use
+
+        runs = transition.shape[0]
+        if process_noise.ndim == 2:
+            process_noise = np.repeat(process_noise[None], runs, axis=0)
+        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        return count_phase_transition(
+            f64(transition),
+            f64(process_noise),
+            f64(block.encoder_left),
+            f64(block.encoder_right),
+            np.ascontiguousarray(block.encoder_available, dtype=np.bool_),
+            f64(block.dt),
+            np.zeros((runs, 10)),
+            np.zeros(runs),
+            phase_variance(tick_length_m),
+            False,
+        )
     f_phase, g_phase = phase_transition(block, tick_length_m)
     k, n = transition.shape[0], transition.shape[-1]
     f = np.zeros((k, n + N_PHASES, n + N_PHASES))

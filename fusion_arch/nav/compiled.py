@@ -31,6 +31,10 @@ the rows above, the count-phase columns and the row's noise variance.
 :meth:`fusion_arch.models.error_state.VelocityDifference.measure`: the rows above turned into
 along/across-heading rows, their noise variances and the innovation.
 
+:func:`pose_advance` is the direct filter's step 3,
+:func:`fusion_arch.nav.direct_model.propagate_pose` (its numpy route the reference,
+``tests/nav/test_nav_direct_model.py``, whose finite-difference test checks the compiled F).
+
 :func:`count_phase_transition` appends the four encoder count phases to Φ and Q_d as
 :meth:`fusion_arch.models.error_state.ErrorStateTransition.block` does (its numpy route, the
 reference: ``tests/nav/test_compiled_context_rows.py``, equal to round-off).
@@ -80,6 +84,7 @@ __all__ = [
     "count_phase_transition",
     "heading_rows",
     "navigate",
+    "pose_advance",
     "rate_model_rows",
     "velocity_model_rows",
     "velocity_rows",
@@ -695,6 +700,37 @@ def velocity_model_rows(
 
 
 @compiled
+def pose_advance(state: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(state with the pose moved along the interval's arc (K, 16), F (K, 16, 16)) of the direct
+    model (``direct_model.propagate_pose``): distance v Δt and turn ω Δt from the state's
+    interval means (columns 3, 4), the position by the arc's chord, the heading wrapped; F is
+    the identity but for ∂(x, y)/∂(θ, v, ω) and ∂θ/∂ω = Δt."""
+    runs, n = state.shape
+    new = state.copy()
+    f = np.zeros((runs, n, n))
+    for k in range(runs):
+        for i in range(n):
+            f[k, i, i] = 1.0
+        theta, v, omega = state[k, 2], state[k, 3], state[k, 4]
+        distance, turn = v * dt, omega * dt
+        half = 0.5 * turn
+        c, s = math.cos(theta + half), math.sin(theta + half)
+        sinc_half = _sinc(half)
+        factor = distance * sinc_half
+        new[k, 0] += factor * c
+        new[k, 1] += factor * s
+        new[k, 2] = _wrap(theta + turn)
+        half_derivative, half_sinc = 0.5 * _sinc_derivative(half), 0.5 * sinc_half
+        # ∂/∂θ: factor · J u; ∂/∂v: sinc · u · Δt; ∂/∂ω: distance (½ sinc′ u + ½ sinc J u) Δt
+        f[k, 0, 2], f[k, 1, 2] = factor * -s, factor * c
+        f[k, 0, 3], f[k, 1, 3] = sinc_half * c * dt, sinc_half * s * dt
+        f[k, 0, 4] = distance * (half_derivative * c + half_sinc * -s) * dt
+        f[k, 1, 4] = distance * (half_derivative * s + half_sinc * c) * dt
+        f[k, 2, 4] = dt
+    return new, f
+
+
+@compiled
 def heading_rows(
     final_heading: np.ndarray,
     heading_increment: np.ndarray,
@@ -859,14 +895,20 @@ def count_phase_transition(
     parameters: np.ndarray,
     heading: np.ndarray,
     phase_variance: float,
+    couple_position: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(Φ (K, n + 4, n + 4), Q_d) of the core ``phi_core``, ``q_core`` (K, n, n) with the count
     phases (ε_s,L, ε_s,R, ε_e,L, ε_e,R) appended (``models.count_phase``): ε_s ← ε_e; ε_e kept
     by a wheel whose raw distance over the block (``encoder_left``/``encoder_right`` (K, J)
     [rad/s] where ``encoder_available``, times ``dt`` (J,)) is zero, else fresh with variance
-    ``phase_variance`` [m²]; the block's distance error ½ (1 + s_w)(ε_e,w − ε_s,w) along the
-    final ``heading`` (K,) in the two position rows. ``parameters`` (K, 10)."""
+    ``phase_variance`` [m²]. ``couple_position`` (the indirect error state, δ = true − nav):
+    the block's distance error ½ (1 + s_w)(ε_e,w − ε_s,w) along the final ``heading`` (K,) in
+    the two position rows, with ``parameters`` (K, 10) the wheel scales; else no coupling
+    (``count_phase.with_count_phases``, the direct schemes: the phases enter their
+    measurements only)."""
     runs, n = phi_core.shape[0], phi_core.shape[1]
+    if not couple_position:
+        heading = np.zeros(runs)  # unused: no distance error in the core's rows
     size = n + 4
     phi = np.zeros((runs, size, size))
     q = np.zeros((runs, size, size))
@@ -892,7 +934,7 @@ def count_phase_transition(
             phi[k, start, end] = 1.0
             phi[k, end, end] = 1.0 - counting[w]
             for i in range(2):
-                c_end = 0.5 * direction[i] * scales[w]
+                c_end = 0.5 * direction[i] * scales[w] if couple_position else 0.0
                 phi[k, i, end] = -c_end * counting[w]
                 g[i, w] = c_end * counting[w]
             g[2 + w, w] = counting[w]

@@ -140,9 +140,19 @@ def predict_velocities(
     return x, f, noise.covariance(dt)
 
 
-def propagate_pose(state: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Step 3: (state with pose moved along the arc of the interval, F (K, 16, 16))."""
+def propagate_pose(
+    state: np.ndarray, dt: float, compiled: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step 3: (state with pose moved along the arc of the interval, F (K, 16, 16)).
+
+    ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.pose_advance`); else the
+    numpy route below, its reference (equal to round-off, ``tests/nav/test_nav_direct_model.py``).
+    """
     x = check_direct_state(state)
+    if compiled:
+        from fusion_arch.nav.compiled import pose_advance  # numba: loaded on first use
+
+        return pose_advance(np.ascontiguousarray(x), float(dt))
     distance = x[:, DV] * dt
     turn = x[:, DOMEGA] * dt
     new = x.copy()

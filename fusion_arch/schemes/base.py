@@ -679,10 +679,15 @@ class FilteringScheme(Scheme):
 
     def _update(self, belief: Belief, rows: MeasurementRows) -> UpdateResult:
         backend = self.filter_settings.backend
-        update = (
-            backend.update_sequential if self.filter_settings.sequential_update else backend.update
-        )
-        return update(
+        if self.filter_settings.sequential_update:
+            return backend.update_rows(
+                belief.mean,
+                belief.covariance,
+                rows.innovation,
+                rows.jacobian,
+                rows.noise_variances(),
+            )
+        return backend.update(
             belief.mean,
             belief.covariance,
             rows.innovation,

@@ -281,3 +281,38 @@ def test_update_result_aliases() -> None:
         1,
         1,
     )
+
+
+@pytest.mark.parametrize("m", MEASUREMENT_DIMS)
+def test_update_rows_numpy_equals_filterpy_and_sequential(m: int) -> None:
+    """The schemes' route (innovations and row variances given): the numpy backend's direct path
+    equals filterpy's (the base class's R-forming default) and its own update_sequential with
+    R = diag(variances), h = z − y; a per-run and a shared H."""
+    problem = make_problem(m, seed=300 + m, diagonal_noise=True)
+    innovation = problem.z - problem.h
+    variances = np.diagonal(problem.R, axis1=1, axis2=2).copy()
+    variances[3, 0] = 1.0  # a row without data: zero H, variance 1
+    H = problem.H.copy()
+    H[3, 0] = 0.0
+    for matrix in (H, H[0]):
+        args = (problem.x, problem.P, innovation, matrix, variances)
+        rows_np = NUMPY.update_rows(*args)
+        rows_fp = FILTERPY.update_rows(*args)
+        assert_results_close(rows_np, rows_fp, 1e-9)
+        R = variances[:, :, None] * np.eye(m)
+        sequential = NUMPY.update_sequential(
+            problem.x,
+            problem.P,
+            innovation,
+            matrix,
+            R,
+            predicted_measurement=np.zeros_like(innovation),
+        )
+        assert_results_close(rows_np, sequential, 1e-12)
+        assert rows_np.accepted.all()
+
+
+def test_update_rows_rejects_mis_shaped_variances() -> None:
+    problem = make_problem(2, seed=5, diagonal_noise=True)
+    with pytest.raises(ValueError, match=r"variances must have shape \(20, 2\)"):
+        NUMPY.update_rows(problem.x, problem.P, problem.z, problem.H, np.ones((20, 3)))

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from nav_test_support import NOISE, random_inputs, random_parameters, random_states
 
+from fusion_arch.models.count_phase import with_count_phases
 from fusion_arch.models.error_state import (
     ERROR_STATE,
     ErrorStateContext,
@@ -166,3 +167,20 @@ def test_compiled_velocity_model_equals_the_numpy_route(
         assert not want.valid.all()
     if standing:
         assert want.variance[1, 0] < want.variance[0, 0]
+
+
+def test_compiled_count_phases_of_a_direct_transition_equal_the_numpy_route() -> None:
+    """``with_count_phases`` (the direct schemes: no coupling to the core), a shared Q and a
+    standing wheel."""
+    block = random_inputs(RUNS, 8, seed=120, modes=True)
+    left = block.encoder_left.copy()
+    left[2] = 0.0
+    block = replace(block, encoder_left=left)
+    rng = np.random.default_rng(121)
+    core_f = np.eye(16) + 0.1 * rng.standard_normal((RUNS, 16, 16))
+    core_q = np.diag(rng.uniform(0.1, 1.0, 16))
+    want_f, want_q = with_count_phases(core_f, core_q, block, 3e-4, compiled=False)
+    got_f, got_q = with_count_phases(core_f, core_q, block, 3e-4)
+    np.testing.assert_array_equal(got_f, want_f)
+    np.testing.assert_allclose(got_q, want_q, rtol=0, atol=1e-15 * np.abs(want_q).max())
+    assert want_q[2, 18, 18] == 0.0 and want_q[2, 19, 19] > 0.0  # the standing left wheel

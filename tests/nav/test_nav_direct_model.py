@@ -72,6 +72,20 @@ def test_pose_propagation_jacobian_equals_finite_differences(dt: float) -> None:
     assert np.max(np.abs(analytic[:, :2, 4])) > 0.05 * dt**2  # ω bends the path: ~v·dt²/2
 
 
+@pytest.mark.parametrize("dt", [0.01, 0.5, 2.0])
+def test_compiled_pose_propagation_equals_the_numpy_route(dt: float) -> None:
+    """One numba call (the default) against the numpy arc: the state, the wrapped heading
+    and every entry of F, also with turns past the sinc series (ω Δt/2 up to ~1 rad)."""
+    x = _states(4)
+    x[0, 4] = 1.0  # a fast turn
+    x[1, 2] = np.pi - 1e-3  # the heading wraps
+    want_x, want_f = propagate_pose(x, dt, compiled=False)
+    got_x, got_f = propagate_pose(x, dt)
+    np.testing.assert_allclose(got_x, want_x, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(got_f, want_f, rtol=0, atol=1e-13)
+    assert np.abs(want_x[:, 2]).max() <= np.pi
+
+
 def test_velocity_prediction_jacobian_and_noise() -> None:
     x = _states(4)
     noise = DirectProcessNoise(
