@@ -131,30 +131,35 @@ class ErrorStateContext:
         increments do not depend on the nav state, so ∂δθ(t)/∂δ = e_θ − Σ_l w_l ∂Δθ_l/∂p (the
         process noise between t and t_f is neglected). See ``nav.error_model`` (iii).
 
-        ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.heading_rows`); else the
+        ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.heading_query`: the step
+        weights, :func:`~fusion_arch.nav.compiled.heading_rows` and the Jacobian); else the
         numpy route through the increment chain, its reference (equal to round-off,
         ``tests/nav/test_compiled_context_rows.py``).
         """
+        if compiled:
+            from fusion_arch.nav.compiled import heading_query  # numba: loaded on first use
+
+            block, inc = self.block, self.trajectory.increments
+            f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+            heading, jacobian, inside = heading_query(
+                f64(self.final_state[:, THETA]),
+                f64(inc.heading_increment),
+                np.ascontiguousarray(inc.heading_source, dtype=np.int8),
+                f64(inc.encoder_rate),
+                self.trajectory.raw,
+                f64(block.dt),
+                f64(block.time),
+                f64(self.parameters),
+                f64(inc.track_width),
+                f64(times),
+                ERROR_STATE.size,
+            )
+            if not inside:
+                raise ValueError("pose queries must lie inside the nav block")
+            return heading, jacobian
         weights = _step_weights(self.block, times)  # (C, J)
         jacobian = np.zeros((self.block.runs, weights.shape[0], ERROR_STATE.size))
         jacobian[:, :, THETA] = 1.0
-        if compiled:
-            from fusion_arch.nav.compiled import heading_rows  # numba: loaded on first use
-
-            block, inc = self.block, self.trajectory.increments
-            heading, d_parameters = heading_rows(
-                np.ascontiguousarray(self.final_state[:, THETA]),
-                np.ascontiguousarray(inc.heading_increment, dtype=np.float64),
-                np.ascontiguousarray(inc.heading_source, dtype=np.int8),
-                np.ascontiguousarray(inc.encoder_rate, dtype=np.float64),
-                self.trajectory.raw,
-                np.ascontiguousarray(block.dt, dtype=np.float64),
-                np.ascontiguousarray(self.parameters, dtype=np.float64),
-                np.ascontiguousarray(inc.track_width, dtype=np.float64),
-                np.ascontiguousarray(weights, dtype=np.float64),
-            )
-            jacobian[:, :, N_NAV:_N15] = d_parameters
-            return heading, jacobian
         chain = increment_chain(
             self.block, self.parameters, self.trajectory.increments, self.nominal_track_width_m
         )

@@ -82,6 +82,7 @@ __all__ = [
     "angular_rate_rows",
     "block_transition",
     "count_phase_transition",
+    "heading_query",
     "heading_rows",
     "navigate",
     "pose_advance",
@@ -777,6 +778,61 @@ def heading_rows(
     return heading, d_parameters
 
 
+@compiled
+def heading_query(
+    final_heading: np.ndarray,
+    heading_increment: np.ndarray,
+    heading_source: np.ndarray,
+    encoder_rate: np.ndarray,
+    raw: np.ndarray,
+    dt: np.ndarray,
+    time: np.ndarray,
+    parameters: np.ndarray,
+    track: np.ndarray,
+    times: np.ndarray,
+    state_size: int,
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(θ(t_c) (K, C), ∂δθ(t_c)/∂δ (K, C, ``state_size``), every instant inside the block) of
+    ``ErrorStateContext.heading_at`` for the instants ``times`` (C,) [s] of a block of step end
+    times ``time`` (J,): each instant's step i (the first with τ_i ≥ t) and fraction
+    α = (t − τ_{i−1})/Δt_i give the weights w_l = 1 (l > i), 1 − α (l = i), 0 (l < i)
+    (``error_state._step_weights``) for :func:`heading_rows`; the Jacobian is e_θ plus its
+    parameter columns (5 … 14). Instants outside (τ_0 − Δt_0, τ_J] make the flag False."""
+    steps, count = time.shape[0], times.shape[0]
+    weights = np.zeros((count, steps))
+    inside = True
+    for c in range(count):
+        step = 0
+        while step < steps and time[step] < times[c]:
+            step += 1
+        if step >= steps or times[c] <= time[0] - dt[0]:
+            inside = False
+            continue
+        alpha = (times[c] - (time[step] - dt[step])) / dt[step]
+        weights[c, step] = 1.0 - alpha
+        for j in range(step + 1, steps):
+            weights[c, j] = 1.0
+    heading, d_parameters = heading_rows(
+        final_heading,
+        heading_increment,
+        heading_source,
+        encoder_rate,
+        raw,
+        dt,
+        parameters,
+        track,
+        weights,
+    )
+    runs = heading.shape[0]
+    jacobian = np.zeros((runs, count, state_size))
+    for k in range(runs):
+        for c in range(count):
+            jacobian[k, c, 2] = 1.0
+            for i in range(N_PARAMETERS):
+                jacobian[k, c, 5 + i] = d_parameters[k, c, i]
+    return heading, jacobian, inside
+
+
 # ---------------------------------------------------------------------------- navigation
 @compiled
 def _wrap(angle: float) -> float:
@@ -995,4 +1051,17 @@ def warm_up() -> None:
         f((k, 10)),
         np.ones(k),
         f((1, j)),
+    )
+    heading_query(
+        f(k),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, j)),
+        f((k, j, 5)),
+        np.ones(j),
+        np.ones(j),
+        f((k, 10)),
+        np.ones(k),
+        np.ones(1),
+        19,
     )
