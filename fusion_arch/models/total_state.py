@@ -23,6 +23,7 @@ from fusion_arch.models.base import (
     MeasurementRows,
     StateLayout,
     speed_sample_variance,
+    white_speed_variance,
 )
 from fusion_arch.models.count_phase import END, N_PHASES, PHASE_NAMES, START
 from fusion_arch.nav import parameters as P
@@ -123,6 +124,26 @@ class DirectContext:
         return self.state[:, column], jacobian
 
 
+def _f64(array: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def _rows_of(
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], names: tuple[str, ...]
+) -> MeasurementRows:
+    """MeasurementRows of a compiled model's (innovation, H, variance, valid), invalid rows
+    already zero (what ``MeasurementRows.build`` would make of them)."""
+    innovation, jacobian, variance, valid = rows
+    return MeasurementRows(
+        innovation=innovation,
+        jacobian=jacobian,
+        variance=variance,
+        valid=valid,
+        names=names,
+        sample=np.full(len(names), -1, dtype=np.intp),
+    )
+
+
 def _variance_of_mean(noise_density: float, coverage: np.ndarray, duration: float) -> np.ndarray:
     """N²/T_covered: variance of an interval mean of white noise of density N."""
     return noise_density**2 / np.maximum(coverage * duration, 1e-300)
@@ -154,7 +175,12 @@ class WheelSpeedReadings(MeasurementModel):
         self.encoder_speed_std = float(encoder_speed_std)
         self.encoder_white_std = min(float(encoder_white_std), self.encoder_speed_std)
 
-    def measure(self, context: DirectContext) -> MeasurementRows:
+    def measure(self, context: DirectContext, compiled: bool = True) -> MeasurementRows:
+        """The two rows. ``compiled``: one numba call
+        (:func:`fusion_arch.nav.compiled.wheel_speed_rows`); else the numpy route below, its
+        reference (equal to round-off, ``tests/models/test_models.py``)."""
+        if compiled:
+            return self._compiled_rows(context)
         r = context.readings
         x = context.state
         h, jacobian = encoder_measurement(core(x), context.nominal_track_width_m)
@@ -191,6 +217,35 @@ class WheelSpeedReadings(MeasurementModel):
             ("encoder_left", "encoder_right"),
         )
 
+    def _compiled_rows(self, context: DirectContext) -> MeasurementRows:
+        from fusion_arch.nav.compiled import wheel_speed_rows  # numba: loaded on first use
+
+        r, block = context.readings, context.block
+        rate, speed = context.linearisation_rate, context.linearisation_speed
+        linearised = rate is not None and speed is not None
+        runs = context.state.shape[0]
+        white = self.encoder_white_std
+        rows = wheel_speed_rows(
+            _f64(context.state),
+            float(context.nominal_track_width_m),
+            _f64(rate if linearised else np.zeros(runs)),
+            _f64(speed if linearised else np.zeros(runs)),
+            linearised,
+            _f64(r.encoder_coverage),
+            float(r.duration),
+            _f64(r.encoder_left),
+            _f64(r.encoder_right),
+            np.ascontiguousarray(r.encoder_available, dtype=np.bool_),
+            _f64(r.encoder_sample_factor),
+            _f64(block.encoder_left),
+            _f64(block.encoder_right),
+            block.availability(),
+            self.encoder_speed_std**2 - white**2,
+            white**2,
+            float(white_speed_variance(white, np.ones(1, dtype=bool))[0]),
+        )
+        return _rows_of(rows, self.row_names)
+
 
 class GyroReading(MeasurementModel):
     """Raw interval-mean gyro rate Ω = (ω − b_g)/(1 + s_g) (1 row); R = N_g²/T_covered."""
@@ -201,8 +256,22 @@ class GyroReading(MeasurementModel):
     def __init__(self, gyro_noise_density: float) -> None:
         self.gyro_noise_density = float(gyro_noise_density)
 
-    def measure(self, context: DirectContext) -> MeasurementRows:
+    def measure(self, context: DirectContext, compiled: bool = True) -> MeasurementRows:
+        """The row. ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.gyro_rows`);
+        else the numpy route below, its reference (``tests/models/test_models.py``)."""
         r = context.readings
+        if compiled:
+            from fusion_arch.nav.compiled import gyro_rows  # numba: loaded on first use
+
+            rows = gyro_rows(
+                _f64(context.state),
+                _f64(r.gyro_rate),
+                _f64(r.gyro_coverage),
+                float(r.duration),
+                np.ascontiguousarray(r.gyro_available, dtype=np.bool_),
+                self.gyro_noise_density,
+            )
+            return _rows_of(rows, self.row_names)
         h, jacobian = gyro_measurement(core(context.state))
         jacobian = padded(jacobian)
         variance = _variance_of_mean(self.gyro_noise_density, r.gyro_coverage, r.duration)
@@ -225,8 +294,24 @@ class AccelerometerReadings(MeasurementModel):
     def __init__(self, accel_noise_density: float) -> None:
         self.accel_noise_density = float(accel_noise_density)
 
-    def measure(self, context: DirectContext) -> MeasurementRows:
+    def measure(self, context: DirectContext, compiled: bool = True) -> MeasurementRows:
+        """The two rows. ``compiled``: one numba call
+        (:func:`fusion_arch.nav.compiled.accelerometer_rows`); else the numpy route below, its
+        reference (``tests/models/test_models.py``)."""
         r = context.readings
+        if compiled:
+            from fusion_arch.nav.compiled import accelerometer_rows  # numba: loaded on use
+
+            rows = accelerometer_rows(
+                _f64(context.state),
+                _f64(r.accel_x),
+                _f64(r.accel_y),
+                _f64(r.accel_coverage),
+                float(r.duration),
+                np.ascontiguousarray(r.accel_available, dtype=np.bool_),
+                self.accel_noise_density,
+            )
+            return _rows_of(rows, self.row_names)
         h, jacobian = accelerometer_measurement(core(context.state))
         jacobian = padded(jacobian)
         variance = _variance_of_mean(self.accel_noise_density, r.accel_coverage, r.duration)

@@ -35,6 +35,11 @@ along/across-heading rows, their noise variances and the innovation.
 :func:`fusion_arch.nav.direct_model.propagate_pose` (its numpy route the reference,
 ``tests/nav/test_nav_direct_model.py``, whose finite-difference test checks the compiled F).
 
+:func:`wheel_speed_rows`, :func:`gyro_rows` and :func:`accelerometer_rows` are the direct
+filter's raw-reading rows (:mod:`fusion_arch.models.total_state`: ``WheelSpeedReadings``,
+``GyroReading``, ``AccelerometerReadings``; their numpy ``measure(..., compiled=False)`` the
+references, ``tests/models/test_models.py``).
+
 :func:`count_phase_transition` appends the four encoder count phases to Φ and Q_d as
 :meth:`fusion_arch.models.error_state.ErrorStateTransition.block` does (its numpy route, the
 reference: ``tests/nav/test_compiled_context_rows.py``, equal to round-off).
@@ -79,9 +84,11 @@ from fusion_arch.nav.parameters import (
 )
 
 __all__ = [
+    "accelerometer_rows",
     "angular_rate_rows",
     "block_transition",
     "count_phase_transition",
+    "gyro_rows",
     "heading_query",
     "heading_rows",
     "navigate",
@@ -90,6 +97,7 @@ __all__ = [
     "velocity_model_rows",
     "velocity_rows",
     "warm_up",
+    "wheel_speed_rows",
 ]
 
 
@@ -831,6 +839,155 @@ def heading_query(
             for i in range(N_PARAMETERS):
                 jacobian[k, c, 5 + i] = d_parameters[k, c, i]
     return heading, jacobian, inside
+
+
+# ------------------------------------------------------------------- direct-model rows
+#: first parameter column of the direct state (``direct_model._OFFSET``) and its count phases
+_DIRECT_PARAMETERS, _DIRECT_PHASES = 6, 16
+
+
+@compiled
+def wheel_speed_rows(
+    state: np.ndarray,
+    nominal_track: float,
+    linearisation_rate: np.ndarray,
+    linearisation_speed: np.ndarray,
+    linearised: bool,
+    coverage: np.ndarray,
+    duration: float,
+    observed_left: np.ndarray,
+    observed_right: np.ndarray,
+    available: np.ndarray,
+    sample_factor: np.ndarray,
+    block_left: np.ndarray,
+    block_right: np.ndarray,
+    block_available: np.ndarray,
+    tick_variance: float,
+    white_variance: float,
+    still_white_variance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation (K, 2), H (K, 2, 20), variance (K, 2), valid (K, 2)) of the raw interval-mean
+    wheel speeds (``WheelSpeedReadings.measure``): h = (v ∓ ω b/2)/(1 + s) − (ε_e − ε_s)/ΔT
+    (``direct_model.encoder_measurement``) with the calibration columns at the low-passed
+    ``linearisation_rate``/``_speed`` where ``linearised``, the phase columns ±1/ΔT where the
+    encoders cover the interval, the per-sample variance (the white part at its standstill
+    figure where every wheel reading of ``block_left``/``block_right`` (K, J) is zero) times
+    ``sample_factor``."""
+    runs = state.shape[0]
+    n = state.shape[1]
+    innovation = np.zeros((runs, 2))
+    jacobian = np.zeros((runs, 2, n))
+    variance = np.empty((runs, 2))
+    valid = np.zeros((runs, 2), dtype=np.bool_)
+    track_column = _DIRECT_PARAMETERS + S_TRACK
+    for k in range(runs):
+        x = state[k]
+        v, w = x[3], x[4]
+        half = 0.5 * (1.0 + x[track_column]) * nominal_track
+        per_second = 1.0 / duration if coverage[k] >= 1.0 - 1e-9 else 0.0
+        still = _still(block_left[k], block_right[k], block_available[k])
+        per_sample = tick_variance + (still_white_variance if still else white_variance)
+        for row in range(2):
+            sign = -1.0 if row == 0 else 1.0
+            column = _DIRECT_PARAMETERS + (S_LEFT if row == 0 else S_RIGHT)
+            one = 1.0 + x[column]
+            h = (v + sign * w * half) / one
+            variance[k, row] = per_sample * sample_factor[k]
+            if not available[k]:
+                continue
+            valid[k, row] = True
+            jac = jacobian[k, row]
+            jac[3] = 1.0 / one
+            jac[4] = sign * half / one
+            jac[track_column] = sign * w * 0.5 * nominal_track / one
+            jac[column] = -h / one
+            if linearised:
+                rate, speed = linearisation_rate[k], linearisation_speed[k]
+                lin_half = (1.0 + x[track_column]) * (0.5 * nominal_track)
+                jac[track_column] = sign * rate * (0.5 * nominal_track) / one
+                jac[column] = -(speed + sign * rate * lin_half) / one**2
+            start, end = _DIRECT_PHASES + row, _DIRECT_PHASES + 2 + row
+            jac[start] = per_second
+            jac[end] = -per_second
+            h = h - per_second * (x[end] - x[start])
+            observed = observed_left[k] if row == 0 else observed_right[k]
+            innovation[k, row] = observed - h
+    return innovation, jacobian, variance, valid
+
+
+@compiled
+def gyro_rows(
+    state: np.ndarray,
+    rate: np.ndarray,
+    coverage: np.ndarray,
+    duration: float,
+    available: np.ndarray,
+    noise_density: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation (K, 1), H (K, 1, n), variance (K, 1), valid (K, 1)) of the raw interval-mean
+    gyro rate Ω = (ω − b_g)/(1 + s_g) (``GyroReading.measure``), R = N_g²/T_covered."""
+    runs, n = state.shape
+    innovation = np.zeros((runs, 1))
+    jacobian = np.zeros((runs, 1, n))
+    variance = np.empty((runs, 1))
+    valid = np.zeros((runs, 1), dtype=np.bool_)
+    bias, scale = _DIRECT_PARAMETERS + B_GYRO, _DIRECT_PARAMETERS + S_GYRO
+    for k in range(runs):
+        x = state[k]
+        variance[k, 0] = noise_density**2 / max(coverage[k] * duration, 1e-300)
+        if not available[k]:
+            continue
+        one = 1.0 + x[scale]
+        h = (x[4] - x[bias]) / one
+        valid[k, 0] = True
+        jacobian[k, 0, 4] = 1.0 / one
+        jacobian[k, 0, bias] = -1.0 / one
+        jacobian[k, 0, scale] = -h / one
+        innovation[k, 0] = rate[k] - h
+    return innovation, jacobian, variance, valid
+
+
+@compiled
+def accelerometer_rows(
+    state: np.ndarray,
+    accel_x: np.ndarray,
+    accel_y: np.ndarray,
+    coverage: np.ndarray,
+    duration: float,
+    available: np.ndarray,
+    noise_density: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation (K, 2), H (K, 2, n), variance (K, 2), valid (K, 2)) of the raw interval-mean
+    accelerations (a − b_ax)/(1 + s_ax), (v ω − b_ay)/(1 + s_ay)
+    (``AccelerometerReadings.measure``), R = N_a²/T_covered on both."""
+    runs, n = state.shape
+    innovation = np.zeros((runs, 2))
+    jacobian = np.zeros((runs, 2, n))
+    variance = np.empty((runs, 2))
+    valid = np.zeros((runs, 2), dtype=np.bool_)
+    bias_x, scale_x = _DIRECT_PARAMETERS + B_ACC_X, _DIRECT_PARAMETERS + S_ACC_X
+    bias_y, scale_y = _DIRECT_PARAMETERS + B_ACC_Y, _DIRECT_PARAMETERS + S_ACC_Y
+    for k in range(runs):
+        x = state[k]
+        value = noise_density**2 / max(coverage[k] * duration, 1e-300)
+        variance[k, 0], variance[k, 1] = value, value
+        if not available[k]:
+            continue
+        v, w = x[3], x[4]
+        one_x, one_y = 1.0 + x[scale_x], 1.0 + x[scale_y]
+        hx = (x[5] - x[bias_x]) / one_x
+        hy = (v * w - x[bias_y]) / one_y
+        valid[k, 0], valid[k, 1] = True, True
+        jacobian[k, 0, 5] = 1.0 / one_x
+        jacobian[k, 0, bias_x] = -1.0 / one_x
+        jacobian[k, 0, scale_x] = -hx / one_x
+        jacobian[k, 1, 3] = w / one_y
+        jacobian[k, 1, 4] = v / one_y
+        jacobian[k, 1, bias_y] = -1.0 / one_y
+        jacobian[k, 1, scale_y] = -hy / one_y
+        innovation[k, 0] = accel_x[k] - hx
+        innovation[k, 1] = accel_y[k] - hy
+    return innovation, jacobian, variance, valid
 
 
 # ---------------------------------------------------------------------------- navigation

@@ -17,7 +17,13 @@ from nav_test_support import (
 
 from fusion_arch.models.base import POSE_MEASUREMENTS, MeasurementRows, StateLayout
 from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext
-from fusion_arch.models.total_state import TOTAL_STATE, DirectContext
+from fusion_arch.models.total_state import (
+    TOTAL_STATE,
+    AccelerometerReadings,
+    DirectContext,
+    GyroReading,
+    WheelSpeedReadings,
+)
 from fusion_arch.nav.direct_model import aggregate_interval, direct_state
 from fusion_arch.nav.navigation import propagate
 from fusion_arch.schemes.direct_prefilter import PREFILTER_STATE, PrefilterContext
@@ -147,3 +153,56 @@ def test_position_fix_model_is_registered_for_its_stream() -> None:
     block = random_inputs(RUNS, 5, seed=15, modes=False)
     assert block.stream_samples("position_fix")[0].size == 0
     assert replace(block).instants == {}
+
+
+@pytest.mark.parametrize("linearised", [False, True])
+@pytest.mark.parametrize(
+    "model",
+    [WheelSpeedReadings(0.02, 0.01), GyroReading(0.003), AccelerometerReadings(0.05)],
+    ids=["wheels", "gyro", "accelerometer"],
+)
+def test_compiled_direct_rows_equal_the_numpy_route(model, linearised: bool) -> None:
+    """Each direct-filter reading model in one numba call (the default) against its numpy
+    route: dropouts (partial coverage, missing intervals), a standing robot (run 1), phases and
+    calibration columns at the low-passed linearisation point."""
+    block = random_inputs(RUNS, 12, seed=130, modes=True)
+    left, right = block.encoder_left.copy(), block.encoder_right.copy()
+    left[1] = right[1] = 0.0
+    available = block.encoder_available.copy()
+    available[2] = False  # no encoder reading in the interval
+    available[1] = True
+    gyro, accel = block.gyro_available.copy(), block.accel_available.copy()
+    gyro[2] = accel[2] = False  # nor a gyro or accelerometer reading
+    block = replace(
+        block,
+        encoder_left=left,
+        encoder_right=right,
+        encoder_available=available,
+        gyro_available=gyro,
+        accel_available=accel,
+    )
+    rng = np.random.default_rng(131)
+    x = np.zeros((RUNS, TOTAL_STATE.size))
+    x[:, :16] = direct_state(
+        random_states(RUNS, seed=132)[:, :3], random_parameters(RUNS, seed=133)
+    )
+    x[:, 3:6] = rng.uniform(-0.6, 0.6, (RUNS, 3))
+    x[:, 16:] = rng.uniform(-1e-4, 1e-4, (RUNS, 4))
+    context = _direct_context(x, block)
+    if linearised:
+        context = replace(
+            context,
+            linearisation_rate=rng.uniform(-0.5, 0.5, RUNS),
+            linearisation_speed=rng.uniform(0.0, 1.0, RUNS),
+        )
+    want = model.measure(context, compiled=False)
+    got = model.measure(context)
+    np.testing.assert_array_equal(got.valid, want.valid)
+    assert got.names == want.names
+    for field in ("innovation", "jacobian", "variance"):
+        a, b = getattr(got, field), np.asarray(getattr(want, field))
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14 * np.abs(b).max(), err_msg=field)
+    assert want.valid.any() and not want.valid.all()
+    if isinstance(model, WheelSpeedReadings):
+        assert want.variance[1, 0] < want.variance[0, 0]  # standing: the standstill figure
+        assert np.abs(want.jacobian[..., 16:]).max() > 0  # phase columns where covered
