@@ -44,6 +44,7 @@ import numpy as np
 from fusion_arch.jit import compiled
 
 __all__ = [
+    "finite_beliefs",
     "joint_statistics",
     "repeated_while_turning",
     "rows_arguments",
@@ -224,6 +225,23 @@ def repeated_while_turning(
     return stuck
 
 
+@compiled
+def finite_beliefs(mean: np.ndarray, covariance: np.ndarray, tolerance: float) -> np.ndarray:
+    """(K,) the run's mean is finite and its covariance's diagonal finite and ≥ −``tolerance``
+    (``schemes.base._finite_belief``)."""
+    runs, n = mean.shape
+    healthy = np.ones(runs, dtype=np.bool_)
+    for k in range(runs):
+        for i in range(n):
+            variance = covariance[k, i, i]
+            if not (
+                math.isfinite(mean[k, i]) and math.isfinite(variance) and variance >= -tolerance
+            ):
+                healthy[k] = False
+                break
+    return healthy
+
+
 def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """The arrays as float64, C-contiguous and writable (copies only where needed): the one
     layout :func:`sequential_rows` is compiled for."""
@@ -248,6 +266,7 @@ def warm_up() -> None:
     """Load (or compile) the kernels once per process, outside any timed region."""
     one = np.ones((1, 1, 1))
     repeated_while_turning(np.zeros((1, 1)), np.zeros((1, 1)), 0.1)
+    finite_beliefs(np.zeros((1, 1)), one, 1e-12)
     joint_statistics(*rows_arguments(one, one, one, np.zeros((1, 1))))
     sequential_rows(
         *rows_arguments(

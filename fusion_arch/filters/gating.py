@@ -49,11 +49,6 @@ def innovation_gate(
     return innovation**2 <= chi2_gate_threshold(probability, 1) * variance
 
 
-def block_compass_index(compass_step: np.ndarray, steps: slice) -> np.ndarray:
-    """Indices (into the log's compass stream) of the samples inside the nav steps ``steps``."""
-    return np.flatnonzero((compass_step >= steps.start) & (compass_step < steps.stop))
-
-
 def gate_compass_rows(
     rows: MeasurementRows,
     covariance: np.ndarray,

@@ -174,7 +174,7 @@ class NavInputs:
                 f"nav block [{start}, {stop}) must be a non-empty range inside [0, {self.steps})"
             )
         s = slice(start, stop)
-        inside = (self.compass_step >= start) & (self.compass_step < stop)
+        inside = self.compass_samples(start, stop)
         return self.unchecked_copy(
             time=self.time[s],
             dt=self.dt[s],
@@ -216,6 +216,20 @@ class NavInputs:
             dtype=np.bool_,
         )
 
+    def compass_samples(self, start: int, stop: int) -> np.ndarray:
+        """Ascending indices of the compass samples on the steps ``start:stop`` (those of
+        ``compass_step`` in [start, stop)): two binary searches in the samples sorted by step
+        (sorted once per NavInputs), not a scan of every sample of the log per block."""
+        order = self.__dict__.get("_compass_order")
+        if order is None:
+            on_grid = np.flatnonzero(self.compass_step >= 0)
+            ranked = on_grid[np.argsort(self.compass_step[on_grid], kind="stable")]
+            order = (ranked, self.compass_step[ranked])
+            self.__dict__["_compass_order"] = order  # a cache: the fields are not changed
+        ranked, steps = order
+        low, high = np.searchsorted(steps, (start, stop), side="left")
+        return np.sort(ranked[low:high])
+
     def unchecked_copy(self, **changes: Any) -> NavInputs:
         """A copy with ``changes``, without ``__post_init__``'s checks: only for changes that keep
         the shapes consistent by construction (slices along J of every field, as in
@@ -223,6 +237,7 @@ class NavInputs:
         this runs several times per filter update."""
         new = object.__new__(NavInputs)
         new.__dict__.update(self.__dict__)
+        new.__dict__.pop("_compass_order", None)  # compass_samples' cache is the original's
         new.__dict__.update(changes)
         return new
 

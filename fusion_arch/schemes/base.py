@@ -64,7 +64,7 @@ from fusion_arch.errors import SchemeInputError
 from fusion_arch.estimate import Estimate
 from fusion_arch.filters import make_backend
 from fusion_arch.filters.base import KalmanBackend, UpdateResult
-from fusion_arch.filters.gating import CompassDecisions, block_compass_index, gate_compass_rows
+from fusion_arch.filters.gating import CompassDecisions, gate_compass_rows
 from fusion_arch.gating import CompassGate, GatingError
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import (
@@ -528,7 +528,7 @@ class FilteringScheme(Scheme):
                     rows,
                     belief.covariance,
                     decisions,
-                    block_compass_index(inputs.compass_step, steps),
+                    inputs.compass_samples(steps.start, steps.stop),
                     gating,
                 )
                 result = self._update(belief, rows)
@@ -711,8 +711,14 @@ class IntervalMeansPlan:
         return belief.extra["interval_means"].readings(interval.index, interval.block)
 
 
-def _finite_belief(belief: Belief) -> np.ndarray:
-    """(K,) the mean is finite and the covariance finite with non-negative variances."""
+def _finite_belief(belief: Belief, compiled: bool = True) -> np.ndarray:
+    """(K,) the mean is finite and the covariance finite with non-negative variances (to
+    −1e-12). ``compiled``: one numba loop (:func:`fusion_arch.filters.compiled.finite_beliefs`);
+    else the numpy expression below, its reference (``tests/schemes/test_scheme_loop.py``)."""
+    if compiled:
+        from fusion_arch.filters.compiled import finite_beliefs, rows_arguments
+
+        return finite_beliefs(*rows_arguments(belief.mean, belief.covariance), 1e-12)
     variances = np.diagonal(belief.covariance, axis1=1, axis2=2)
     finite = np.all(np.isfinite(belief.mean), axis=1) & np.all(np.isfinite(variances), axis=1)
     return finite & np.all(variances >= -1e-12, axis=1)

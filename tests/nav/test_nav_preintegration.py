@@ -207,3 +207,25 @@ def test_nav_inputs_shapes_are_checked_and_default_compass_fits_k() -> None:
         replace(inputs, gyro_available=inputs.gyro_available[:, :3])
     with pytest.raises(ValueError, match="dt must be positive"):
         replace(inputs, dt=-inputs.dt)
+
+
+def test_compass_samples_of_a_block_equal_the_scan_of_every_sample() -> None:
+    """``NavInputs.compass_samples`` (binary searches in the samples sorted by step) against
+    the mask over every sample, with off-grid samples (step −1), several samples on one step and
+    steps out of order; its cache does not leak into a block's copy."""
+    rng = np.random.default_rng(17)
+    steps = 50
+    compass_step = rng.integers(-1, steps, 200)
+    base = random_inputs(2, steps, seed=18, modes=False)
+    inputs = replace(
+        base,
+        compass_time=np.sort(rng.uniform(base.start_time, base.end_time, 200)),
+        compass_heading=rng.uniform(-3, 3, (2, 200)),
+        compass_step=compass_step,
+    )
+    for start, stop in [(0, 1), (0, steps), (7, 19), (49, 50), (20, 21)]:
+        want = np.flatnonzero((compass_step >= start) & (compass_step < stop))
+        np.testing.assert_array_equal(inputs.compass_samples(start, stop), want)
+        block = inputs.block(start, stop)
+        np.testing.assert_array_equal(block.compass_step, compass_step[want] - start)
+        np.testing.assert_array_equal(block.compass_samples(0, stop - start), np.arange(want.size))
