@@ -101,11 +101,16 @@ def wheels_still(block: Any) -> np.ndarray:
     return np.all(zero | ~available, axis=1) & np.any(available, axis=1)
 
 
+def standstill_white_variance(white_std: float) -> float:
+    """[m²/s²] the white per-sample wheel-speed variance of a block standing still
+    (:data:`STANDSTILL_SPEED_STD_M_PER_S`, or ``white_std`` if smaller)."""
+    return min(float(white_std), STANDSTILL_SPEED_STD_M_PER_S) ** 2
+
+
 def white_speed_variance(white_std: float, still: np.ndarray) -> np.ndarray:
     """(K,) [m²/s²] the white per-sample wheel-speed variance, at the standstill figure where
     the block stands still (:data:`STANDSTILL_SPEED_STD_M_PER_S`)."""
-    floor = min(float(white_std), STANDSTILL_SPEED_STD_M_PER_S)
-    return np.where(still, floor**2, float(white_std) ** 2)
+    return np.where(still, standstill_white_variance(white_std), float(white_std) ** 2)
 
 
 def speed_sample_variance(speed_std: float, white_std: float, block: Any) -> np.ndarray:

@@ -25,6 +25,7 @@ from fusion_arch.models.base import (
     MeasurementRows,
     StateLayout,
     speed_sample_variance,
+    standstill_white_variance,
     wheels_still,
     white_speed_variance,
 )
@@ -392,7 +393,7 @@ class VelocityDifference(MeasurementModel):
             f64(context.error),
             self.encoder_speed_std**2 - white**2,
             white**2,
-            float(white_speed_variance(white, np.ones(1, dtype=bool))[0]),
+            standstill_white_variance(white),
             self.across_variance_ratio,
         )
         return MeasurementRows(
@@ -504,7 +505,7 @@ class YawRateDifference(MeasurementModel):
             self.gyro_noise_density,
             self.encoder_tick_m,
             self.encoder_white_std**2,
-            float(white_speed_variance(self.encoder_white_std, np.ones(1, dtype=bool))[0]),
+            standstill_white_variance(self.encoder_white_std),
         )
         return MeasurementRows(
             innovation=innovation,

@@ -23,7 +23,7 @@ from fusion_arch.models.base import (
     MeasurementRows,
     StateLayout,
     speed_sample_variance,
-    white_speed_variance,
+    standstill_white_variance,
 )
 from fusion_arch.models.count_phase import END, N_PHASES, PHASE_NAMES, START
 from fusion_arch.nav import parameters as P
@@ -242,7 +242,7 @@ class WheelSpeedReadings(MeasurementModel):
             block.availability(),
             self.encoder_speed_std**2 - white**2,
             white**2,
-            float(white_speed_variance(white, np.ones(1, dtype=bool))[0]),
+            standstill_white_variance(white),
         )
         return _rows_of(rows, self.row_names)
 

@@ -67,6 +67,10 @@ class InstantSamples:
 _DEDICATED_STREAMS = ("encoders", "gyro", "accelerometer", "compass", "magnetometer")
 
 
+#: per-object caches of NavInputs (in its ``__dict__``, beside the frozen fields)
+_CACHES = ("_compass_order", "_availability")
+
+
 @dataclass(frozen=True)
 class NavInputs:
     """Raw sensor integrals on the navigation grid: (J,) time arrays and (K, J) run arrays.
@@ -210,11 +214,19 @@ class NavInputs:
         )
 
     def availability(self) -> np.ndarray:
-        """(K, J, 3) bool (encoders, gyro, accelerometer) of every step, C-contiguous."""
-        return np.ascontiguousarray(
-            np.stack([self.encoder_available, self.gyro_available, self.accel_available], axis=-1),
-            dtype=np.bool_,
-        )
+        """(K, J, 3) bool (encoders, gyro, accelerometer) of every step, C-contiguous; formed
+        once per NavInputs (the navigation and two models of an update each ask for it), so
+        it must not be written to."""
+        cached = self.__dict__.get("_availability")
+        if cached is None:
+            cached = np.ascontiguousarray(
+                np.stack(
+                    [self.encoder_available, self.gyro_available, self.accel_available], axis=-1
+                ),
+                dtype=np.bool_,
+            )
+            self.__dict__["_availability"] = cached  # a cache: the fields are not changed
+        return cached
 
     def compass_samples(self, start: int, stop: int) -> np.ndarray:
         """Ascending indices of the compass samples on the steps ``start:stop`` (those of
@@ -237,7 +249,8 @@ class NavInputs:
         this runs several times per filter update."""
         new = object.__new__(NavInputs)
         new.__dict__.update(self.__dict__)
-        new.__dict__.pop("_compass_order", None)  # compass_samples' cache is the original's
+        for cache in _CACHES:  # compass_samples' and availability's are the original's
+            new.__dict__.pop(cache, None)
         new.__dict__.update(changes)
         return new
 
