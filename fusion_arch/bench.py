@@ -20,7 +20,7 @@ noise). What is measured:
 * **long log** (``--long-log-minutes``, default 5 20 60): a ``waypoint_tour``-like log (the tour
   repeated) of that length at the sensors' rates, simulated in one child process and saved
   without truth, then estimated by ``indirect_feedback`` at 10 Hz, K = 1, in a fresh child process
-  that reports the scheme's wall and process time and the child's peak RSS (``ru_maxrss``).
+  that reports the scheme's wall and process time and the child's peak RSS (``VmHWM``).
 
 Profiling (issue 12 asks for the command, not the profile)::
 
@@ -35,7 +35,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
 import shutil
 import subprocess
 import sys
@@ -52,6 +51,7 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from fusion_arch.log import SensorLog
+from fusion_arch.memory import peak_rss_bytes
 from fusion_arch.paths import config_dir
 from fusion_arch.scenarios.base import Scenario
 from fusion_arch.schemes.base import FilteringScheme, FilterSettings, Scheme
@@ -205,7 +205,10 @@ def _simulate_long_log(minutes: float, path: Path, base: str) -> None:
 def _estimate_long_log(path: Path, rate_hz: float, scheme: str) -> dict[str, float]:
     """Child: load the log, run the scheme, report times and peak RSS."""
     log = SensorLog.load(path)
-    loaded_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    # VmHWM (fusion_arch.memory), not ru_maxrss: Linux carries a process's maximum RSS across
+    # execve, so a child of the bench reported the parent's peak (918 MB after the K = 1000
+    # cases for a child that holds 321 MB)
+    loaded_rss = peak_rss_bytes() or 0
     runner = make_scheme(scheme, rate_hz)
     runner.prepare()
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -215,7 +218,7 @@ def _estimate_long_log(path: Path, rate_hz: float, scheme: str) -> dict[str, flo
         "duration_s": float(log.duration),
         "scheme_wall_s": wall,
         "scheme_cpu_s": cpu,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_rss_mb": (peak_rss_bytes() or 0) / 2**20,
         "rss_after_load_mb": loaded_rss / 2**20,
         "output_mb": sum(
             np.asarray(getattr(estimate, f)).nbytes

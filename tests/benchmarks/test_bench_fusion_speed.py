@@ -18,6 +18,7 @@ same case). Nothing here asserts a speed; the assertions check that the cases co
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from fusion_arch.bench import (
@@ -28,6 +29,7 @@ from fusion_arch.bench import (
     simulated_log,
     time_scheme,
 )
+from fusion_arch.memory import current_rss_bytes
 
 
 def _scheme_case(benchmark, name: str, rate_hz: float, scenario: str, runs: int) -> None:
@@ -57,11 +59,18 @@ def test_smoke_batched_scheme(benchmark) -> None:
 
 
 def test_smoke_long_log(benchmark, tmp_path) -> None:
+    """The child's own peak RSS, not its parent's: with 600 MB held here while it runs, the
+    child (which needs ~0.3 GB) reports well below this process's resident memory (getrusage's
+    ru_maxrss would report at least this process's peak: Linux keeps it across execve)."""
+    held = np.ones(600 * 2**20 // 8)  # touched: resident
     report = benchmark.pedantic(
         long_log, args=(1.0, tmp_path, 10.0, "paper_corridor"), rounds=1, iterations=1
     )
     benchmark.extra_info.update(report)
     assert report["duration_s"] >= 60.0 and report["peak_rss_mb"] > 0
+    parent_mb = (current_rss_bytes() or 0) / 2**20
+    assert held[-1] == 1.0 and parent_mb > 600
+    assert report["peak_rss_mb"] < parent_mb - 200, (report["peak_rss_mb"], parent_mb)
 
 
 @pytest.mark.benchmark_case
