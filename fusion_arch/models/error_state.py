@@ -273,6 +273,7 @@ class ErrorStateTransition:
                 np.ascontiguousarray(trajectory.parameters, dtype=np.float64),
                 np.ascontiguousarray(trajectory.final_state[:, THETA]),
                 phase_variance(self.tick_length_m),
+                True,
             )
         k = model.transition.shape[0]
         f_phase, g_phase = phase_transition(trajectory.inputs, self.tick_length_m)

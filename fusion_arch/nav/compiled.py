@@ -1108,7 +1108,7 @@ def count_phase_transition(
     parameters: np.ndarray,
     heading: np.ndarray,
     phase_variance: float,
-    couple_position: bool = True,
+    couple_position: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(Φ (K, n + 4, n + 4), Q_d) of the core ``phi_core``, ``q_core`` (K, n, n) with the count
     phases (ε_s,L, ε_s,R, ε_e,L, ε_e,R) appended (``models.count_phase``): ε_s ← ε_e; ε_e kept
@@ -1187,17 +1187,76 @@ def warm_up() -> None:
         f((k, 10)), f((k, 10)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, j)), f(k), 0.5
     )
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
+    b = np.ones((k, j, 3), dtype=np.bool_)
     count_phase_transition(
         f((k, 15, 15)),
         f((k, 15, 15)),
         f((k, j)),
         f((k, j)),
-        f((k, j)) == 0,
+        b[..., 0],
         np.ones(j),
         ones,
         f(k),
         1e-8,
+        True,
     )
+    pose_advance(f((k, 16)), 0.1)
+    rate_model_rows(
+        ones,
+        ones,
+        f((k, j, 5)),
+        b,
+        np.ones(j),
+        f((k, j, 5)),
+        f((k, j, 5)),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, 5)),
+        f((k, 19)),
+        f(k),
+        0.5,
+        1e-3,
+        1e-4,
+        1e-4,
+        1e-8,
+    )
+    velocity_model_rows(
+        f((k, 5)),
+        ones,
+        f((k, 5)),
+        ones,
+        f((k, j, 5)),
+        b,
+        np.ones(j),
+        0.5,
+        f((k, 19)),
+        1e-8,
+        1e-4,
+        1e-8,
+        1.0,
+    )
+    state, one_run = f((k, 20)), np.ones(k)
+    wheel_speed_rows(
+        state,
+        0.5,
+        f(k),
+        f(k),
+        True,
+        one_run,
+        0.1,
+        f(k),
+        f(k),
+        one_run > 0,
+        one_run,
+        f((k, j)),
+        f((k, j)),
+        b,
+        1e-8,
+        1e-4,
+        1e-8,
+    )
+    gyro_rows(state, f(k), one_run, 0.1, one_run > 0, 1e-3)
+    accelerometer_rows(state, f(k), f(k), one_run, 0.1, one_run > 0, 1e-2)
     heading_rows(
         f(k),
         f((k, j)),

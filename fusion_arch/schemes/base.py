@@ -222,12 +222,15 @@ class Scheme(abc.ABC):
 
     def prepare(self) -> None:
         """Load what the first run would otherwise load inside its own timing (the compiled
-        navigation and error-model kernels, :mod:`fusion_arch.nav.compiled`, which the indirect
-        schemes and the baselines run on — loaded for every scheme, outside any timing; the
-        backend's kernels), so that CPU time measured around :meth:`run` is the estimate's."""
+        navigation, error-model and model kernels, :mod:`fusion_arch.nav.compiled`, and those
+        of :mod:`fusion_arch.filters.compiled` the loop and the compass gate use whatever the
+        backend — loaded for every scheme, outside any timing; the backend's kernels), so that
+        CPU time measured around :meth:`run` is the estimate's."""
+        from fusion_arch.filters.compiled import warm_up as warm_up_filters
         from fusion_arch.nav.compiled import warm_up
 
         warm_up()
+        warm_up_filters()
         if self.uses_filter:
             self.filter_settings.backend.prepare()
 

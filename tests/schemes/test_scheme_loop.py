@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from fusion_arch.paths import config_dir
 from fusion_arch.schemes.base import Belief, _finite_belief
 
 
@@ -26,3 +28,37 @@ def test_compiled_health_check_equals_the_numpy_expression() -> None:
     want = _finite_belief(belief, compiled=False)
     np.testing.assert_array_equal(_finite_belief(belief), want)
     np.testing.assert_array_equal(want, [1, 0, 0, 0, 0, 1, 0, 1, 1])
+
+
+def _compiled_signatures() -> dict[str, int]:
+    """Specialisations compiled (or loaded) so far of every kernel of the compiled modules."""
+    import numba
+
+    import fusion_arch.filters.compiled as filters_compiled
+    import fusion_arch.nav.compiled as nav_compiled
+
+    return {
+        f"{module.__name__}.{name}": len(getattr(module, name).signatures)
+        for module in (nav_compiled, filters_compiled)
+        for name in dir(module)
+        if isinstance(getattr(module, name), numba.core.registry.CPUDispatcher)
+    }
+
+
+@pytest.mark.parametrize("backend", ["numpy", "filterpy"])
+def test_prepare_loads_every_kernel_a_run_uses(backend: str) -> None:
+    """After ``Scheme.prepare`` no run loads or compiles a kernel inside its timing: every
+    scheme on a log with a compass and a magnetometer adds no specialisation (before this test,
+    six model kernels and one variant of another were loaded inside the first timed run)."""
+    from fusion_arch.bench import make_scheme, simulated_log
+
+    log = simulated_log("paper_corridor", 2)
+    names = sorted(path.stem for path in (config_dir() / "scheme").glob("*.yaml"))
+    schemes = [make_scheme(name, 10.0, backend) for name in names]
+    for scheme in schemes:
+        scheme.prepare()
+    before = _compiled_signatures()
+    for scheme in schemes:
+        scheme.run(log)
+    after = _compiled_signatures()
+    assert {k: (before[k], v) for k, v in after.items() if v != before[k]} == {}
