@@ -248,10 +248,7 @@ class KalmanBackend(abc.ABC):
         do it without forming R.
         """
         y = np.asarray(innovation, dtype=np.float64)
-        r = _check_array("variances", variances, y.shape)
-        R = np.zeros((*r.shape, r.shape[1]))
-        index = np.arange(r.shape[1])
-        R[:, index, index] = r
+        R = diagonal_covariance(_check_array("variances", variances, y.shape))
         return self.update_sequential(
             mean, covariance, y, measurement_matrix, R, predicted_measurement=np.zeros_like(y)
         )
@@ -300,6 +297,23 @@ def inactive_result(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
         np.full(runs, np.nan),
         np.zeros(runs, dtype=bool),
     )
+
+
+def diagonal_covariance(variances: np.ndarray) -> np.ndarray:
+    """(K, m, m) diagonal covariances of the (K, m) ``variances``."""
+    runs, m = variances.shape
+    R = np.zeros((runs, m, m))
+    index = np.arange(m)
+    R[:, index, index] = variances
+    return R
+
+
+def check_rows(label: str, value: np.ndarray, runs: int) -> np.ndarray:
+    """``value`` as float64 (K, m) with m ≥ 1 (a measurement or innovation of K runs)."""
+    rows = np.asarray(value, dtype=np.float64)
+    if rows.ndim != 2 or rows.shape[0] != runs or rows.shape[1] < 1:
+        raise ValueError(f"{label} must have shape ({runs}, m) with m >= 1, got {rows.shape}")
+    return rows
 
 
 def _check_array(label: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -379,9 +393,7 @@ def _measurement_problem(
 ) -> MeasurementProblem:
     x, P = _check_state(mean, covariance)
     runs, n = x.shape
-    z = np.asarray(measurement, dtype=np.float64)
-    if z.ndim != 2 or z.shape[0] != runs or z.shape[1] < 1:
-        raise ValueError(f"measurement must have shape ({runs}, m) with m >= 1, got {z.shape}")
+    z = check_rows("measurement", measurement, runs)
     m = z.shape[1]
     H = _check_matrix("measurement_matrix", measurement_matrix, runs, (m, n))
     R = _check_matrix("measurement_noise_covariance", measurement_noise_covariance, runs, (m, m))

@@ -46,6 +46,8 @@ from fusion_arch.filters.base import (
     _check_array,
     _check_matrix,
     _check_state,
+    check_rows,
+    diagonal_covariance,
     inactive_result,
     symmetrise,
 )
@@ -98,16 +100,12 @@ class NumpyBackend(KalmanBackend):
 
         x, P = _check_state(mean, covariance)
         runs, n = x.shape
-        y = np.asarray(innovation, dtype=np.float64)
-        if y.ndim != 2 or y.shape[0] != runs or y.shape[1] < 1:
-            raise ValueError(f"innovation must have shape ({runs}, m) with m >= 1, got {y.shape}")
+        y = check_rows("innovation", innovation, runs)
         m = y.shape[1]
         H = _check_matrix("measurement_matrix", measurement_matrix, runs, (m, n))
         r = _check_array("variances", variances, (runs, m))
         x, P, y, H, r = rows_arguments(x, P, y, _per_run(H, runs), r)
-        R = np.zeros((runs, m, m))
-        R[:, np.arange(m), np.arange(m)] = r
-        S, nis = joint_statistics(P, H, R, y)
+        S, nis = joint_statistics(P, H, diagonal_covariance(r), y)
         x_post, P_post = sequential_rows(x, P, y, H, r)
         return UpdateResult(x_post, P_post, y.copy(), S, nis, np.ones(runs, dtype=bool))
 

@@ -34,6 +34,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from fusion_arch.filters.base import diagonal_covariance
+
 __all__ = [
     "POSE_MEASUREMENTS",
     "BlockContext",
@@ -197,11 +199,7 @@ class MeasurementRows:
 
     def noise_covariance(self) -> np.ndarray:
         """(K, m, m) diagonal R (:meth:`noise_variances`)."""
-        k, m = self.valid.shape
-        r = np.zeros((k, m, m))
-        idx = np.arange(m)
-        r[:, idx, idx] = self.noise_variances()
-        return r
+        return diagonal_covariance(self.noise_variances())
 
     @staticmethod
     def stack(groups: Sequence[MeasurementRows]) -> MeasurementRows:
