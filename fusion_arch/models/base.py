@@ -163,6 +163,24 @@ class MeasurementRows:
         )
 
     @classmethod
+    def from_kernel(
+        cls,
+        rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        names: tuple[str, ...],
+    ) -> MeasurementRows:
+        """Rows from a compiled model's (innovation, H, variance, valid), whose invalid rows
+        are already zero (what :meth:`build` would make of them); not tied to samples."""
+        innovation, jacobian, variance, valid = rows
+        return cls(
+            innovation=innovation,
+            jacobian=jacobian,
+            variance=variance,
+            valid=valid,
+            names=tuple(names),
+            sample=np.full(len(names), -1, dtype=np.intp),
+        )
+
+    @classmethod
     def empty(cls, runs: int, state_dim: int) -> MeasurementRows:
         return cls.build(
             np.zeros((runs, 0)),

@@ -382,7 +382,7 @@ class VelocityDifference(MeasurementModel):
         lin_state, lin_parameters = context.linearisation_point()
         f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         white = self.encoder_white_std
-        innovation, jacobian, variance, valid = velocity_model_rows(
+        rows = velocity_model_rows(
             f64(context.final_state),
             f64(context.parameters),
             f64(lin_state),
@@ -397,14 +397,7 @@ class VelocityDifference(MeasurementModel):
             standstill_white_variance(white),
             self.across_variance_ratio,
         )
-        return MeasurementRows(
-            innovation=innovation,
-            jacobian=jacobian,
-            variance=variance,
-            valid=valid,
-            names=self.row_names,
-            sample=np.full(2, -1, dtype=np.intp),
-        )
+        return MeasurementRows.from_kernel(rows, self.row_names)
 
 
 class YawRateDifference(MeasurementModel):
@@ -489,7 +482,7 @@ class YawRateDifference(MeasurementModel):
         if previous_rate is None:
             previous_rate = np.zeros(block.runs)
         f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-        innovation, jacobian, variance, valid = rate_model_rows(
+        rows = rate_model_rows(
             f64(context.parameters),
             f64(lin_parameters),
             trajectory.raw,
@@ -508,14 +501,7 @@ class YawRateDifference(MeasurementModel):
             self.encoder_white_std**2,
             standstill_white_variance(self.encoder_white_std),
         )
-        return MeasurementRows(
-            innovation=innovation,
-            jacobian=jacobian,
-            variance=variance,
-            valid=valid,
-            names=self.row_names,
-            sample=np.full(1, -1, dtype=np.intp),
-        )
+        return MeasurementRows.from_kernel(rows, self.row_names)
 
 
 def _along_across(rows: ErrorMeasurement, heading: np.ndarray) -> ErrorMeasurement:

@@ -128,22 +128,6 @@ def _f64(array: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.float64)
 
 
-def _rows_of(
-    rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], names: tuple[str, ...]
-) -> MeasurementRows:
-    """MeasurementRows of a compiled model's (innovation, H, variance, valid), invalid rows
-    already zero (what ``MeasurementRows.build`` would make of them)."""
-    innovation, jacobian, variance, valid = rows
-    return MeasurementRows(
-        innovation=innovation,
-        jacobian=jacobian,
-        variance=variance,
-        valid=valid,
-        names=names,
-        sample=np.full(len(names), -1, dtype=np.intp),
-    )
-
-
 def _variance_of_mean(noise_density: float, coverage: np.ndarray, duration: float) -> np.ndarray:
     """N²/T_covered: variance of an interval mean of white noise of density N."""
     return noise_density**2 / np.maximum(coverage * duration, 1e-300)
@@ -244,7 +228,7 @@ class WheelSpeedReadings(MeasurementModel):
             white**2,
             standstill_white_variance(white),
         )
-        return _rows_of(rows, self.row_names)
+        return MeasurementRows.from_kernel(rows, self.row_names)
 
 
 class GyroReading(MeasurementModel):
@@ -271,7 +255,7 @@ class GyroReading(MeasurementModel):
                 np.ascontiguousarray(r.gyro_available, dtype=np.bool_),
                 self.gyro_noise_density,
             )
-            return _rows_of(rows, self.row_names)
+            return MeasurementRows.from_kernel(rows, self.row_names)
         h, jacobian = gyro_measurement(core(context.state))
         jacobian = padded(jacobian)
         variance = _variance_of_mean(self.gyro_noise_density, r.gyro_coverage, r.duration)
@@ -311,7 +295,7 @@ class AccelerometerReadings(MeasurementModel):
                 np.ascontiguousarray(r.accel_available, dtype=np.bool_),
                 self.accel_noise_density,
             )
-            return _rows_of(rows, self.row_names)
+            return MeasurementRows.from_kernel(rows, self.row_names)
         h, jacobian = accelerometer_measurement(core(context.state))
         jacobian = padded(jacobian)
         variance = _variance_of_mean(self.accel_noise_density, r.accel_coverage, r.duration)
