@@ -1161,7 +1161,8 @@ def count_phase_transition(
 
 @functools.cache
 def warm_up() -> None:
-    """Load (or compile) the kernels once per process, outside any timed region."""
+    """Load (or compile) the kernels the schemes call once per process, outside any timed
+    region (the row kernels the model kernels call inside are compiled with them)."""
     k, j = 1, 1
     f = np.zeros
     block_transition(
@@ -1182,10 +1183,6 @@ def warm_up() -> None:
         f((j, 10)),
     )
     ones = np.ones((k, 10))
-    velocity_rows(f((k, 5)), f((k, 10)), f((k, 5)), f((k, 10)), f((k, 5)), ones > 0, 0.01, 0.5)
-    angular_rate_rows(
-        f((k, 10)), f((k, 10)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, j)), f(k), 0.5
-    )
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
     b = np.ones((k, j, 3), dtype=np.bool_)
     count_phase_transition(
@@ -1257,17 +1254,6 @@ def warm_up() -> None:
     )
     gyro_rows(state, f(k), one_run, 0.1, one_run > 0, 1e-3)
     accelerometer_rows(state, f(k), f(k), one_run, 0.1, one_run > 0, 1e-2)
-    heading_rows(
-        f(k),
-        f((k, j)),
-        f((k, j), dtype=np.int8),
-        f((k, j)),
-        f((k, j, 5)),
-        np.ones(j),
-        f((k, 10)),
-        np.ones(k),
-        f((1, j)),
-    )
     heading_query(
         f(k),
         f((k, j)),
