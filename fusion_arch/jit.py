@@ -3,10 +3,11 @@
 
 :func:`compiled` is ``numba.njit(cache=True)``: the machine code is cached on disk next to the
 module, else in numba's user-wide cache (``NUMBA_CACHE_DIR`` to choose); where no cache location
-is writable the kernel is compiled in every process instead of failing at import. Only the
-compiled-kernel modules import this one, and they are imported lazily by their callers (a
-scheme's navigation, a filter backend), so a process that runs no scheme (a report, a config
-check) does not pay numba's import.
+is writable the kernel is compiled in every process instead of failing at import. numba is
+imported by :func:`compiled` itself, which only the compiled-kernel modules call, and those are
+imported lazily by their callers (a scheme's navigation, a filter backend), so a process that
+runs no scheme (a report, a config check) does not pay numba's import. :func:`contiguous` is the
+one conversion of the callers' arrays into the layout the kernels take.
 
 Numba's disk cache is keyed on the kernel module's own source: module-level constants a kernel
 reads from *other* modules (the parameter indices of :mod:`fusion_arch.nav.parameters`, the
@@ -20,14 +21,23 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from numba import njit
+import numpy as np
 
-__all__ = ["compiled"]
+__all__ = ["compiled", "contiguous"]
 
 
 def compiled(function: Callable[..., Any]) -> Callable[..., Any]:
     """``function`` compiled in nopython mode, cached on disk where a cache is writable."""
+    from numba import njit  # here: importing this module for :func:`contiguous` costs nothing
+
     try:
         return njit(cache=True)(function)
     except RuntimeError:  # no writable cache location: compile in every process instead
         return njit(function)
+
+
+def contiguous(array: Any, dtype: Any = np.float64) -> np.ndarray:
+    """``array`` as a C-contiguous array of ``dtype`` (float64 by default; a copy only where
+    needed): the layout the compiled kernels are called with, so one compiled version serves
+    every call."""
+    return np.ascontiguousarray(array, dtype=dtype)

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fusion_arch.jit import contiguous
 from fusion_arch.models.base import StateLayout
 from fusion_arch.nav.preintegration import NavInputs
 
@@ -104,14 +105,13 @@ def with_count_phases(
         runs = transition.shape[0]
         if process_noise.ndim == 2:
             process_noise = np.repeat(process_noise[None], runs, axis=0)
-        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         return count_phase_transition(
-            f64(transition),
-            f64(process_noise),
-            f64(block.encoder_left),
-            f64(block.encoder_right),
-            np.ascontiguousarray(block.encoder_available, dtype=np.bool_),
-            f64(block.dt),
+            contiguous(transition),
+            contiguous(process_noise),
+            contiguous(block.encoder_left),
+            contiguous(block.encoder_right),
+            contiguous(block.encoder_available, np.bool_),
+            contiguous(block.dt),
             np.zeros((runs, 10)),
             np.zeros(runs),
             phase_variance(tick_length_m),

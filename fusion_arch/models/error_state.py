@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fusion_arch.jit import contiguous
 from fusion_arch.models.base import (
     MeasurementModel,
     MeasurementRows,
@@ -141,18 +142,17 @@ class ErrorStateContext:
             from fusion_arch.nav.compiled import heading_query  # numba: loaded on first use
 
             block, inc = self.block, self.trajectory.increments
-            f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
             heading, jacobian, inside = heading_query(
-                f64(self.final_state[:, THETA]),
-                f64(inc.heading_increment),
-                np.ascontiguousarray(inc.heading_source, dtype=np.int8),
-                f64(inc.encoder_rate),
+                contiguous(self.final_state[:, THETA]),
+                contiguous(inc.heading_increment),
+                contiguous(inc.heading_source, np.int8),
+                contiguous(inc.encoder_rate),
                 self.trajectory.raw,
-                f64(block.dt),
-                f64(block.time),
-                f64(self.parameters),
-                f64(inc.track_width),
-                f64(times),
+                contiguous(block.dt),
+                contiguous(block.time),
+                contiguous(self.parameters),
+                contiguous(inc.track_width),
+                contiguous(times),
                 ERROR_STATE.size,
             )
             if not inside:
@@ -266,11 +266,11 @@ class ErrorStateTransition:
             return count_phase_transition(
                 model.transition,
                 model.process_noise,
-                np.ascontiguousarray(inputs.encoder_left, dtype=np.float64),
-                np.ascontiguousarray(inputs.encoder_right, dtype=np.float64),
-                np.ascontiguousarray(inputs.encoder_available, dtype=np.bool_),
-                np.ascontiguousarray(inputs.dt, dtype=np.float64),
-                np.ascontiguousarray(trajectory.parameters, dtype=np.float64),
+                contiguous(inputs.encoder_left),
+                contiguous(inputs.encoder_right),
+                contiguous(inputs.encoder_available, np.bool_),
+                contiguous(inputs.dt),
+                contiguous(trajectory.parameters),
                 np.ascontiguousarray(trajectory.final_state[:, THETA]),
                 phase_variance(self.tick_length_m),
                 True,
@@ -380,18 +380,17 @@ class VelocityDifference(MeasurementModel):
 
         block = context.block
         lin_state, lin_parameters = context.linearisation_point()
-        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         white = self.encoder_white_std
         rows = velocity_model_rows(
-            f64(context.final_state),
-            f64(context.parameters),
-            f64(lin_state),
-            f64(lin_parameters),
+            contiguous(context.final_state),
+            contiguous(context.parameters),
+            contiguous(lin_state),
+            contiguous(lin_parameters),
             context.trajectory.raw,
             block.availability(),
-            f64(block.dt),
+            contiguous(block.dt),
             float(context.nominal_track_width_m),
-            f64(context.error),
+            contiguous(context.error),
             self.encoder_speed_std**2 - white**2,
             white**2,
             standstill_white_variance(white),
@@ -481,20 +480,19 @@ class YawRateDifference(MeasurementModel):
         previous_rate = context.previous_rate
         if previous_rate is None:
             previous_rate = np.zeros(block.runs)
-        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         rows = rate_model_rows(
-            f64(context.parameters),
-            f64(lin_parameters),
+            contiguous(context.parameters),
+            contiguous(lin_parameters),
             trajectory.raw,
             block.availability(),
-            f64(block.dt),
-            f64(trajectory.previous_states),
-            f64(trajectory.states),
-            f64(trajectory.increments.heading_increment),
-            np.ascontiguousarray(trajectory.increments.ins_source, dtype=np.int8),
-            f64(trajectory.initial_state),
-            f64(context.error),
-            f64(previous_rate),
+            contiguous(block.dt),
+            contiguous(trajectory.previous_states),
+            contiguous(trajectory.states),
+            contiguous(trajectory.increments.heading_increment),
+            contiguous(trajectory.increments.ins_source, np.int8),
+            contiguous(trajectory.initial_state),
+            contiguous(context.error),
+            contiguous(previous_rate),
             float(context.nominal_track_width_m),
             self.gyro_noise_density,
             self.encoder_tick_m,

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fusion_arch.jit import contiguous
 from fusion_arch.models.base import (
     MeasurementModel,
     MeasurementRows,
@@ -124,10 +125,6 @@ class DirectContext:
         return self.state[:, column], jacobian
 
 
-def _f64(array: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(array, dtype=np.float64)
-
-
 def _variance_of_mean(noise_density: float, coverage: np.ndarray, duration: float) -> np.ndarray:
     """N²/T_covered: variance of an interval mean of white noise of density N."""
     return noise_density**2 / np.maximum(coverage * duration, 1e-300)
@@ -210,19 +207,19 @@ class WheelSpeedReadings(MeasurementModel):
         runs = context.state.shape[0]
         white = self.encoder_white_std
         rows = wheel_speed_rows(
-            _f64(context.state),
+            contiguous(context.state),
             float(context.nominal_track_width_m),
-            _f64(rate if linearised else np.zeros(runs)),
-            _f64(speed if linearised else np.zeros(runs)),
+            contiguous(rate if linearised else np.zeros(runs)),
+            contiguous(speed if linearised else np.zeros(runs)),
             linearised,
-            _f64(r.encoder_coverage),
+            contiguous(r.encoder_coverage),
             float(r.duration),
-            _f64(r.encoder_left),
-            _f64(r.encoder_right),
-            np.ascontiguousarray(r.encoder_available, dtype=np.bool_),
-            _f64(r.encoder_sample_factor),
-            _f64(block.encoder_left),
-            _f64(block.encoder_right),
+            contiguous(r.encoder_left),
+            contiguous(r.encoder_right),
+            contiguous(r.encoder_available, np.bool_),
+            contiguous(r.encoder_sample_factor),
+            contiguous(block.encoder_left),
+            contiguous(block.encoder_right),
             block.availability(),
             self.encoder_speed_std**2 - white**2,
             white**2,
@@ -248,11 +245,11 @@ class GyroReading(MeasurementModel):
             from fusion_arch.nav.compiled import gyro_rows  # numba: loaded on first use
 
             rows = gyro_rows(
-                _f64(context.state),
-                _f64(r.gyro_rate),
-                _f64(r.gyro_coverage),
+                contiguous(context.state),
+                contiguous(r.gyro_rate),
+                contiguous(r.gyro_coverage),
                 float(r.duration),
-                np.ascontiguousarray(r.gyro_available, dtype=np.bool_),
+                contiguous(r.gyro_available, np.bool_),
                 self.gyro_noise_density,
             )
             return MeasurementRows.from_kernel(rows, self.row_names)
@@ -287,12 +284,12 @@ class AccelerometerReadings(MeasurementModel):
             from fusion_arch.nav.compiled import accelerometer_rows  # numba: loaded on use
 
             rows = accelerometer_rows(
-                _f64(context.state),
-                _f64(r.accel_x),
-                _f64(r.accel_y),
-                _f64(r.accel_coverage),
+                contiguous(context.state),
+                contiguous(r.accel_x),
+                contiguous(r.accel_y),
+                contiguous(r.accel_coverage),
                 float(r.duration),
-                np.ascontiguousarray(r.accel_available, dtype=np.bool_),
+                contiguous(r.accel_available, np.bool_),
                 self.accel_noise_density,
             )
             return MeasurementRows.from_kernel(rows, self.row_names)

@@ -137,6 +137,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.jit import contiguous
 from fusion_arch.nav import parameters as P
 from fusion_arch.nav.arc import (
     arc_displacement_jacobian,
@@ -514,24 +515,22 @@ def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> Bloc
 
     inputs, inc = trajectory.inputs, trajectory.increments
     variances = noise.step_variances(inputs.dt)
-    f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-    i8 = lambda a: np.ascontiguousarray(a, dtype=np.int8)  # noqa: E731
     phi, q = block_transition(
-        f64(trajectory.previous_states),
-        f64(trajectory.speed),
-        f64(inputs.dt),
-        f64(inc.heading_increment),
-        i8(inc.heading_source),
-        i8(inc.speed_source),
-        i8(inc.ins_source),
-        f64(inc.encoder_speed),
-        f64(inc.encoder_rate),
-        f64(inc.accel_increment),
+        contiguous(trajectory.previous_states),
+        contiguous(trajectory.speed),
+        contiguous(inputs.dt),
+        contiguous(inc.heading_increment),
+        contiguous(inc.heading_source, np.int8),
+        contiguous(inc.speed_source, np.int8),
+        contiguous(inc.ins_source, np.int8),
+        contiguous(inc.encoder_speed),
+        contiguous(inc.encoder_rate),
+        contiguous(inc.accel_increment),
         trajectory.raw,
-        f64(trajectory.parameters),
-        f64(inc.track_width),
-        f64(np.sqrt(variances[:, :N_NAV])),
-        f64(variances[:, _PARAM]),
+        contiguous(trajectory.parameters),
+        contiguous(inc.track_width),
+        contiguous(np.sqrt(variances[:, :N_NAV])),
+        contiguous(variances[:, _PARAM]),
     )
     return BlockTransition(transition=phi, process_noise=q)
 
@@ -655,12 +654,11 @@ def predicted_velocity_difference(
         axis=1,
     ).astype(np.bool_, copy=False)
     b_nom = block.nominal_track_width_m if nominal_track_width_m is None else nominal_track_width_m
-    c64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     z, h, valid = velocity_rows(
-        c64(s),
-        c64(p),
-        c64(check_state(lin_state, block.runs)),
-        c64(P.check_parameters(lin_parameters, block.runs)),
+        contiguous(s),
+        contiguous(p),
+        contiguous(check_state(lin_state, block.runs)),
+        contiguous(P.check_parameters(lin_parameters, block.runs)),
         raw,
         available,
         float(block.dt[j]),
@@ -842,9 +840,9 @@ def predicted_angular_rate_difference(
         np.ascontiguousarray(P.check_parameters(lin_parameters, block.runs)),
         block.raw_integrals() if raw is None else raw,
         block.availability(),
-        np.ascontiguousarray(block.dt, dtype=np.float64),
-        np.ascontiguousarray(speed, dtype=np.float64),
-        np.ascontiguousarray(rate, dtype=np.float64),
+        contiguous(block.dt),
+        contiguous(speed),
+        contiguous(rate),
         float(b_nom),
     )
     return ErrorMeasurement(

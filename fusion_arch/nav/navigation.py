@@ -39,6 +39,7 @@ from enum import IntEnum
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.jit import contiguous
 from fusion_arch.nav import parameters as P
 from fusion_arch.nav.arc import arc_displacement, rotate, sinc, unit
 from fusion_arch.nav.preintegration import NavInputs
@@ -328,11 +329,11 @@ def _propagate_compiled(
         speed_source,
         ins_source,
     ) = navigate(
-        np.ascontiguousarray(s0, dtype=np.float64),
+        contiguous(s0),
         raw,
         inputs.availability(),
-        np.ascontiguousarray(inputs.dt, dtype=np.float64),
-        np.ascontiguousarray(p, dtype=np.float64),
+        contiguous(inputs.dt),
+        contiguous(p),
         float(b_nom),
     )
     increments = StepIncrements(
