@@ -1120,8 +1120,6 @@ def count_phase_transition(
     (``count_phase.with_count_phases``, the direct schemes: the phases enter their
     measurements only)."""
     runs, n = phi_core.shape[0], phi_core.shape[1]
-    if not couple_position:
-        heading = np.zeros(runs)  # unused: no distance error in the core's rows
     size = n + 4
     phi = np.zeros((runs, size, size))
     q = np.zeros((runs, size, size))
@@ -1137,7 +1135,7 @@ def count_phase_transition(
         counting[0] = 1.0 if left != 0.0 else 0.0
         counting[1] = 1.0 if right != 0.0 else 0.0
         scales[0], scales[1] = 1.0 + parameters[k, S_LEFT], 1.0 + parameters[k, S_RIGHT]
-        direction = (math.cos(heading[k]), math.sin(heading[k]))
+        direction = (math.cos(heading[k]), math.sin(heading[k]))  # used only when coupled
         for i in range(n):
             for c in range(n):
                 phi[k, i, c] = phi_core[k, i, c]

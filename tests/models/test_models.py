@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from nav_test_support import (
     assert_jacobian,
+    assert_rows_equal,
     central_difference,
     random_inputs,
     random_parameters,
@@ -196,12 +197,7 @@ def test_compiled_direct_rows_equal_the_numpy_route(model, linearised: bool) -> 
             linearisation_speed=rng.uniform(0.0, 1.0, RUNS),
         )
     want = model.measure(context, compiled=False)
-    got = model.measure(context)
-    np.testing.assert_array_equal(got.valid, want.valid)
-    assert got.names == want.names
-    for field in ("innovation", "jacobian", "variance"):
-        a, b = getattr(got, field), np.asarray(getattr(want, field))
-        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14 * np.abs(b).max(), err_msg=field)
+    assert_rows_equal(model.measure(context), want, tolerance=1e-14)
     assert want.valid.any() and not want.valid.all()
     if isinstance(model, WheelSpeedReadings):
         assert want.variance[1, 0] < want.variance[0, 0]  # standing: the standstill figure

@@ -229,3 +229,17 @@ def assert_every_fallback(increments) -> None:
     assert {0, 1, 2} <= set(np.unique(increments.heading_source))
     assert {0, 1} <= set(np.unique(increments.speed_source))
     assert {0, 1, 2} <= set(np.unique(increments.ins_source))
+
+
+def assert_rows_equal(got, want, tolerance: float = 1e-13) -> None:
+    """Two MeasurementRows are the same rows: validity, names and samples exactly, innovation,
+    Jacobian and variance to ``tolerance`` (relative, and absolute against the largest entry)."""
+    np.testing.assert_array_equal(got.valid, want.valid)
+    assert got.names == want.names
+    np.testing.assert_array_equal(got.sample, want.sample)
+    for field in ("innovation", "jacobian", "variance"):
+        a, b = np.asarray(getattr(got, field)), np.asarray(getattr(want, field))
+        assert a.shape == b.shape, field
+        np.testing.assert_allclose(
+            a, b, rtol=tolerance, atol=tolerance * np.abs(b).max(), err_msg=field
+        )

@@ -13,7 +13,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from nav_test_support import NOISE, random_inputs, random_parameters, random_states
+from nav_test_support import (
+    NOISE,
+    assert_rows_equal,
+    random_inputs,
+    random_parameters,
+    random_states,
+)
 
 from fusion_arch.models.count_phase import with_count_phases
 from fusion_arch.models.error_state import (
@@ -118,16 +124,6 @@ def test_compiled_count_phase_transition_equals_the_numpy_route(steps: int, mode
     assert np.abs(want_phi[:, :2, phases]).max() > 0
 
 
-def _assert_rows_equal(got, want) -> None:
-    np.testing.assert_array_equal(got.valid, want.valid)
-    assert got.names == want.names
-    np.testing.assert_array_equal(got.sample, want.sample)
-    for field in ("innovation", "jacobian", "variance"):
-        a, b = np.asarray(getattr(got, field)), np.asarray(getattr(want, field))
-        assert a.shape == b.shape, field
-        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max(), err_msg=field)
-
-
 @pytest.mark.parametrize(
     ("steps", "modes", "standing"), [(1, False, False), (12, False, True), (40, True, False)]
 )
@@ -140,14 +136,14 @@ def test_compiled_rate_model_equals_the_numpy_route(
     context = _context(steps, modes, error_std=0.01, standing=standing)
     model = YawRateDifference(0.003, 2e-4, 0.01)
     want = model.measure(context, compiled=False)
-    _assert_rows_equal(model.measure(context), want)
+    assert_rows_equal(model.measure(context), want)
     assert np.all(want.jacobian[0, 0, 15:] != 0)  # run 0 spans its block: phase columns
     if modes:  # dropouts: rows that do not span the block, ticks as white noise
         assert np.any(np.all(want.jacobian[1:, 0, 15:] == 0, axis=1) & want.valid[1:, 0])
     if standing:
         assert want.variance[1, 0] < want.variance[0, 0]
     without_rate = replace(context, previous_rate=None)
-    _assert_rows_equal(model.measure(without_rate), model.measure(without_rate, compiled=False))
+    assert_rows_equal(model.measure(without_rate), model.measure(without_rate, compiled=False))
 
 
 @pytest.mark.parametrize(
@@ -161,7 +157,7 @@ def test_compiled_velocity_model_equals_the_numpy_route(
     context = _context(steps, modes, error_std=0.01, standing=standing)
     model = VelocityDifference(0.02, 0.5, 0.01)
     want = model.measure(context, compiled=False)
-    _assert_rows_equal(model.measure(context), want)
+    assert_rows_equal(model.measure(context), want)
     assert np.abs(want.jacobian[want.valid]).max() > 0
     if modes:
         assert not want.valid.all()
