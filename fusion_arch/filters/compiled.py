@@ -45,6 +45,7 @@ from fusion_arch.jit import compiled
 
 __all__ = [
     "finite_beliefs",
+    "gate_rows",
     "joint_statistics",
     "repeated_while_turning",
     "rows_arguments",
@@ -242,6 +243,50 @@ def finite_beliefs(mean: np.ndarray, covariance: np.ndarray, tolerance: float) -
     return healthy
 
 
+@compiled
+def gate_rows(
+    innovation: np.ndarray,
+    jacobian: np.ndarray,
+    variance: np.ndarray,
+    valid: np.ndarray,
+    columns: np.ndarray,
+    covariance: np.ndarray,
+    field_ok: np.ndarray,
+    threshold: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(accept (K, c), innovation, jacobian, valid) of ``filters.gating.gate_compass_rows`` (its
+    numpy route the reference): the rows ``columns`` (c,) of the (K, m) rows are accepted where
+    valid, ``field_ok`` (K, c) and — for ``threshold`` ≥ 0 — ν² ≤ threshold · (h P hᵀ + r) with
+    P ``covariance`` (K, n, n); the returned copies have every rejected row zeroed and invalid."""
+    runs = innovation.shape[0]
+    n = jacobian.shape[2]
+    count = columns.shape[0]
+    y = innovation.copy()
+    h = jacobian.copy()
+    ok = valid.copy()
+    accept = np.zeros((runs, count), dtype=np.bool_)
+    for k in range(runs):
+        for i in range(count):
+            row = columns[i]
+            passed = valid[k, row] and field_ok[k, i]
+            if passed and threshold >= 0.0:
+                s = variance[k, row]
+                for a in range(n):
+                    ha = jacobian[k, row, a]
+                    if ha != 0.0:
+                        ph = 0.0
+                        for b in range(n):
+                            ph += covariance[k, a, b] * jacobian[k, row, b]
+                        s += ha * ph
+                passed = innovation[k, row] ** 2 <= threshold * s
+            accept[k, i] = passed
+            if not passed:
+                y[k, row] = 0.0
+                h[k, row, :] = 0.0
+                ok[k, row] = False
+    return accept, y, h, ok
+
+
 def rows_arguments(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """The arrays as float64, C-contiguous and writable (copies only where needed): the one
     layout :func:`sequential_rows` is compiled for."""
@@ -267,6 +312,16 @@ def warm_up() -> None:
     one = np.ones((1, 1, 1))
     repeated_while_turning(np.zeros((1, 1)), np.zeros((1, 1)), 0.1)
     finite_beliefs(np.zeros((1, 1)), one, 1e-12)
+    gate_rows(
+        np.zeros((1, 1)),
+        one,
+        np.ones((1, 1)),
+        np.ones((1, 1), dtype=np.bool_),
+        np.zeros(1, dtype=np.intp),
+        one,
+        np.ones((1, 1), dtype=np.bool_),
+        1.0,
+    )
     joint_statistics(*rows_arguments(one, one, one, np.zeros((1, 1))))
     sequential_rows(
         *rows_arguments(

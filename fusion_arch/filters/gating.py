@@ -12,12 +12,14 @@ precision and recall can be scored against the truth disturbance flags.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.gating import CompassGate
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import MeasurementRows
 
@@ -49,25 +51,64 @@ def innovation_gate(
     return innovation**2 <= chi2_gate_threshold(probability, 1) * variance
 
 
+@functools.lru_cache(maxsize=64)
+def _compass_columns(names: tuple[str, ...]) -> np.ndarray:
+    """(c,) indices of the rows called :data:`COMPASS_ROW` (cached per row layout: not to be
+    written to; writable, so the compiled gate is called with one array type)."""
+    return np.flatnonzero(np.array([n == COMPASS_ROW for n in names], dtype=bool))
+
+
 def gate_compass_rows(
     rows: MeasurementRows,
     covariance: np.ndarray,
     decisions: CompassDecisions,
     sample_index: np.ndarray,
     gate: CompassGate,
+    compiled: bool = True,
 ) -> MeasurementRows:
     """``rows`` with the compass rows the gate rejects zeroed; decisions recorded.
 
     ``covariance`` (K, n, n) is the prior; ``sample_index`` maps the block's compass samples
-    (``rows.sample``) to indices of the log's compass stream.
+    (``rows.sample``) to indices of the log's compass stream. ``compiled``: the acceptance and
+    the zeroing in one numba call (:func:`fusion_arch.filters.compiled.gate_rows`); else the
+    numpy route below, its reference (``tests/test_gating.py``).
     """
-    compass_rows = rows.named(COMPASS_ROW)
-    if not compass_rows.any():
+    columns = _compass_columns(rows.names)
+    if columns.size == 0:
         return rows
+    index = sample_index[rows.sample[columns]]
+    if compiled:
+        return _gate_compiled(rows, covariance, decisions, index, gate, columns)
+    compass_rows = rows.named(COMPASS_ROW)
     h = rows.jacobian[:, compass_rows]
     variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, compass_rows]
-    index = sample_index[rows.sample[compass_rows]]
     accept = rows.valid[:, compass_rows] & decisions.field_ok[:, index]
     accept &= innovation_gate(rows.innovation[:, compass_rows], variance, gate.chi2_probability)
     decisions.accepted[:, index] = accept
     return rows.keep(accept, compass_rows)
+
+
+def _gate_compiled(
+    rows: MeasurementRows,
+    covariance: np.ndarray,
+    decisions: CompassDecisions,
+    index: np.ndarray,
+    gate: CompassGate,
+    columns: np.ndarray,
+) -> MeasurementRows:
+    from fusion_arch.filters.compiled import gate_rows  # numba: loaded on first use
+
+    probability = gate.chi2_probability
+    threshold = -1.0 if probability is None else chi2_gate_threshold(probability, 1)
+    accept, innovation, jacobian, valid = gate_rows(
+        contiguous(rows.innovation),
+        contiguous(rows.jacobian),
+        contiguous(rows.variance),
+        contiguous(rows.valid, np.bool_),
+        columns,
+        contiguous(covariance),
+        np.ascontiguousarray(decisions.field_ok[:, index]),
+        threshold,
+    )
+    decisions.accepted[:, index] = accept
+    return replace(rows, innovation=innovation, jacobian=jacobian, valid=valid)

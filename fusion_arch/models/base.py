@@ -304,5 +304,10 @@ LINEARISATION_RATE_TIME_CONSTANT_S = 0.5
 def low_pass(previous: np.ndarray, value: np.ndarray, duration_s: float) -> np.ndarray:
     """First-order low pass over an interval of ``duration_s``:
     e^(−Δ/τ)·previous + (1 − e^(−Δ/τ))·value, τ = :data:`LINEARISATION_RATE_TIME_CONSTANT_S`."""
-    keep = np.exp(-float(duration_s) / LINEARISATION_RATE_TIME_CONSTANT_S)
+    keep = low_pass_keep(duration_s)
     return keep * previous + (1.0 - keep) * value
+
+
+def low_pass_keep(duration_s: float) -> float:
+    """e^(−Δ/τ): the weight :func:`low_pass` keeps of the previous value over ``duration_s``."""
+    return float(np.exp(-float(duration_s) / LINEARISATION_RATE_TIME_CONSTANT_S))

@@ -94,6 +94,7 @@ __all__ = [
     "navigate",
     "pose_advance",
     "rate_model_rows",
+    "smoothed_gyro_rate",
     "velocity_model_rows",
     "velocity_rows",
     "warm_up",
@@ -1157,12 +1158,38 @@ def count_phase_transition(
     return phi, q
 
 
+@compiled
+def smoothed_gyro_rate(
+    available: np.ndarray,
+    dt: np.ndarray,
+    gyro_increment: np.ndarray,
+    previous: np.ndarray,
+    keep: float,
+) -> np.ndarray:
+    """(K,) [rad/s] ``schemes.indirect._smoothed_gyro_rate`` (its numpy route the reference):
+    the block's corrected gyro rate Σ Δθ_g / Σ Δt over the steps with a gyro reading
+    (``previous`` where there is none), low-passed, keep·previous + (1 − keep)·rate."""
+    runs, steps = gyro_increment.shape
+    out = np.empty(runs)
+    for k in range(runs):
+        span = 0.0
+        turned = 0.0
+        for j in range(steps):
+            if available[k, j, 1]:
+                span += dt[j]
+                turned += gyro_increment[k, j]
+        rate = turned / span if span > 0.0 else previous[k]
+        out[k] = keep * previous[k] + (1.0 - keep) * rate
+    return out
+
+
 @functools.cache
 def warm_up() -> None:
     """Load (or compile) the kernels the schemes call once per process, outside any timed
     region (the row kernels the model kernels call inside are compiled with them)."""
     k, j = 1, 1
     f = np.zeros
+    smoothed_gyro_rate(np.ones((k, j, 3), dtype=np.bool_), np.ones(j), f((k, j)), f(k), 0.5)
     block_transition(
         f((k, j, 5)),
         f((k, j)),

@@ -30,8 +30,9 @@ from typing import ClassVar
 import numpy as np
 
 from fusion_arch.gating import CompassGate
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
-from fusion_arch.models.base import low_pass
+from fusion_arch.models.base import low_pass, low_pass_keep
 from fusion_arch.models.compass import CompassHeading
 from fusion_arch.models.count_phase import initial_covariance
 from fusion_arch.models.error_state import (
@@ -172,15 +173,30 @@ class IndirectScheme(FilteringScheme):
         return np.diagonal(belief.covariance, axis1=1, axis2=2)[:, PARAMETER_COLUMNS]
 
 
-def _smoothed_gyro_rate(trajectory: NavTrajectory, previous: np.ndarray) -> np.ndarray:
+def _smoothed_gyro_rate(
+    trajectory: NavTrajectory, previous: np.ndarray, compiled: bool = True
+) -> np.ndarray:
     """(K,) [rad/s] corrected gyro rate low-passed over the blocks so far
     (:func:`~fusion_arch.models.base.low_pass`), for the next block's yaw-rate Jacobian. From earlier blocks only,
     so it holds none of the next block's gyro noise; smoothed, because the last block's gyro
     noise is also in the estimates that update produced (its count phases, parameters), and an
     H made of it correlates with them (measured on paper_corridor at 100 Hz, 10 runs: the last
-    block's rate alone gave s_track −0.12 after 25 s, 6 prior σ; smoothed −0.013)."""
+    block's rate alone gave s_track −0.12 after 25 s, 6 prior σ; smoothed −0.013).
+    ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.smoothed_gyro_rate`); else
+    the numpy route below, its reference (``tests/schemes/test_indirect_helpers.py``)."""
+    duration = float(np.sum(trajectory.inputs.dt))
+    if compiled:
+        from fusion_arch.nav.compiled import smoothed_gyro_rate  # numba: loaded on first use
+
+        return smoothed_gyro_rate(
+            trajectory.inputs.availability(),
+            contiguous(trajectory.inputs.dt),
+            contiguous(trajectory.increments.gyro_increment),
+            contiguous(previous),
+            low_pass_keep(duration),
+        )
     available = trajectory.inputs.gyro_available
     span = np.sum(np.where(available, trajectory.inputs.dt[None, :], 0.0), axis=1)
     turned = np.sum(np.where(available, trajectory.increments.gyro_increment, 0.0), axis=1)
     rate = np.where(span > 0, turned / np.where(span > 0, span, 1.0), previous)
-    return low_pass(previous, rate, float(np.sum(trajectory.inputs.dt)))
+    return low_pass(previous, rate, duration)

@@ -1,0 +1,79 @@
+"""The compass gate on measurement rows: the compiled acceptance equals its numpy route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fusion_arch.filters.gating import CompassDecisions, gate_compass_rows
+from fusion_arch.gating import CompassGate
+from fusion_arch.models.base import MeasurementRows
+
+
+def _problem(seed: int, runs: int = 6, n: int = 9, compass: int = 5):
+    """Rows: two named others around ``compass`` compass rows, some invalid, one NaN innovation;
+    a random SPD prior; a log of 40 compass samples, the block's at random indices."""
+    rng = np.random.default_rng(seed)
+    names = ("velocity_along", *("compass",) * compass, "angular_rate")
+    m = len(names)
+    valid = rng.uniform(size=(runs, m)) > 0.2
+    innovation = rng.normal(0.0, 0.3, (runs, m))
+    if compass:
+        valid[0, 2] = True
+        innovation[0, 2] = np.nan  # a broken reading: the χ² gate never accepts it
+    jacobian = rng.normal(0.0, 1.0, (runs, m, n)) * (rng.uniform(size=(runs, m, n)) > 0.4)
+    variance = rng.uniform(1e-4, 4e-3, (runs, m))
+    rows = MeasurementRows.build(
+        innovation,
+        jacobian,
+        variance,
+        valid,
+        names,
+        sample=np.array([-1, *range(compass), -1]),
+    )
+    a = rng.normal(0.0, 0.03, (runs, n, n))
+    covariance = a @ a.transpose(0, 2, 1) + 1e-4 * np.eye(n)
+    log_samples = 40
+    field_ok = rng.uniform(size=(runs, log_samples)) > 0.3
+    sample_index = np.sort(rng.choice(log_samples, compass, replace=False))
+    return rows, covariance, field_ok, sample_index
+
+
+def _decisions(field_ok: np.ndarray) -> CompassDecisions:
+    return CompassDecisions(
+        time=np.arange(field_ok.shape[1], dtype=float),
+        field_ok=field_ok,
+        accepted=np.zeros_like(field_ok),
+    )
+
+
+@pytest.mark.parametrize("probability", [0.99, 0.5, None])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_compiled_gate_equals_the_numpy_route(probability, seed) -> None:
+    """Same accepted rows, same zeroed rows, same recorded decisions — with the χ² gate at two
+    probabilities (some rows rejected by it) and without it (field test and validity only)."""
+    rows, covariance, field_ok, index = _problem(seed)
+    gate = CompassGate(name="test", chi2_probability=probability)
+    want_decisions, got_decisions = _decisions(field_ok), _decisions(field_ok)
+    want = gate_compass_rows(rows, covariance, want_decisions, index, gate, compiled=False)
+    got = gate_compass_rows(rows, covariance, got_decisions, index, gate)
+    np.testing.assert_array_equal(got_decisions.accepted, want_decisions.accepted)
+    np.testing.assert_array_equal(got.valid, want.valid)
+    np.testing.assert_array_equal(got.innovation, want.innovation)
+    np.testing.assert_array_equal(got.jacobian, want.jacobian)
+    np.testing.assert_array_equal(got.variance, want.variance)
+    assert got.names == want.names
+    # the test can fail: rows were rejected, by the field test and (with a gate) by χ²
+    compass = np.array([n == "compass" for n in rows.names])
+    rejected = rows.valid[:, compass] & ~want.valid[:, compass]
+    assert rejected.any()
+    if probability is not None:
+        field_passed = rows.valid[:, compass] & field_ok[:, index]
+        assert (field_passed & ~want.valid[:, compass]).any()
+        assert not want.valid[0, 2] and not want_decisions.accepted[0, index[1]]
+
+
+def test_rows_without_compass_pass_unchanged() -> None:
+    rows, covariance, field_ok, index = _problem(4, compass=0)
+    gate = CompassGate(name="test", chi2_probability=0.99)
+    assert gate_compass_rows(rows, covariance, _decisions(field_ok), index, gate) is rows
