@@ -32,8 +32,19 @@ class CompassHeading(MeasurementModel):
             raise ValueError(f"compass variance must be a positive number of rad², got {variance}")
         self.variance = float(variance)
 
-    def measure(self, context: BlockContext) -> MeasurementRows:
+    def measure(self, context: BlockContext, compiled: bool = True) -> MeasurementRows:
+        """The rows of the block's compass samples. A context with a ``compass_rows(variance)``
+        (the error-state context: one numba call) gives them directly when ``compiled``; the
+        generic route below, through the :class:`PoseQuery`, is its reference."""
         block = context.block
+        compass_rows = getattr(context, "compass_rows", None) if compiled else None
+        if compass_rows is not None:
+            count = np.shape(block.compass_time)[0]
+            return MeasurementRows(
+                *compass_rows(self.variance),
+                names=("compass",) * count,
+                sample=np.arange(count),
+            )
         times = np.asarray(block.compass_time, dtype=np.float64)
         heading, d_heading = context.heading_at(times)
         bias, d_bias = context.parameter("b_compass")

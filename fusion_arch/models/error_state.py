@@ -168,6 +168,39 @@ class ErrorStateContext:
         jacobian[:, :, N_NAV:_N15] -= np.einsum("cj,kjp->kcp", weights, chain.turn_wrt_parameters)
         return heading, jacobian
 
+    def compass_rows(
+        self, variance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(innovation, H, variance, valid) (K, C) of ``models.compass.CompassHeading`` for the
+        block's compass samples in one numba call
+        (:func:`fusion_arch.nav.compiled.compass_model_rows`: :meth:`heading_at`'s query, the
+        b_c column, the wrapped residual and H δ̂⁻); the model's generic route through
+        :meth:`heading_at` and :meth:`parameter` is its reference (equal to round-off,
+        ``tests/nav/test_compiled_context_rows.py``)."""
+        from fusion_arch.nav.compiled import compass_model_rows  # numba: loaded on first use
+
+        block, inc = self.block, self.trajectory.increments
+        innovation, jacobian, variances, valid, inside = compass_model_rows(
+            contiguous(self.final_state[:, THETA]),
+            contiguous(inc.heading_increment),
+            contiguous(inc.heading_source, np.int8),
+            contiguous(inc.encoder_rate),
+            self.trajectory.raw,
+            contiguous(block.dt),
+            contiguous(block.time),
+            contiguous(self.parameters),
+            contiguous(inc.track_width),
+            contiguous(block.compass_time),
+            contiguous(self.error),
+            contiguous(block.compass_heading),
+            contiguous(block.compass_available, np.bool_),
+            P.PARAMETER_INDEX["b_compass"],
+            float(variance),
+        )
+        if not inside:
+            raise ValueError("pose queries must lie inside the nav block")
+        return innovation, jacobian, variances, valid
+
     def position_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Navigation position at instants of the block and ∂δp(t)/∂δ(t_f).
 

@@ -101,6 +101,27 @@ class DirectContext:
         jacobian[:, :, DOMEGA] = offsets[None, :]
         return heading, jacobian
 
+    def compass_rows(
+        self, variance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(innovation, H, variance, valid) (K, C) of ``models.compass.CompassHeading`` for the
+        block's compass samples in one numba call
+        (:func:`fusion_arch.nav.compiled.direct_compass_rows`); the model's generic route
+        through :meth:`heading_at` and :meth:`parameter` is its reference (equal to round-off,
+        ``tests/models/test_models.py``)."""
+        from fusion_arch.nav.compiled import direct_compass_rows  # numba: loaded on first use
+
+        block = self.block
+        return direct_compass_rows(
+            contiguous(self.state),
+            float(self.readings.start_time),
+            contiguous(block.compass_time),
+            contiguous(block.compass_heading),
+            contiguous(block.compass_available, np.bool_),
+            int(_PARAMETER_COLUMNS[P.PARAMETER_INDEX["b_compass"]]),
+            float(variance),
+        )
+
     def position_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """p(t) = p_s + arc(v·τ, θ_s, ω·τ), τ = t − t_s, along the interval's arc; its Jacobian
         wrt x, y (I), θ, v and ω (``nav.arc.arc_displacement_jacobian``)."""

@@ -87,7 +87,9 @@ __all__ = [
     "accelerometer_rows",
     "angular_rate_rows",
     "block_transition",
+    "compass_model_rows",
     "count_phase_transition",
+    "direct_compass_rows",
     "gyro_rows",
     "heading_query",
     "heading_rows",
@@ -842,9 +844,97 @@ def heading_query(
     return heading, jacobian, inside
 
 
+@compiled
+def compass_model_rows(
+    final_heading: np.ndarray,
+    heading_increment: np.ndarray,
+    heading_source: np.ndarray,
+    encoder_rate: np.ndarray,
+    raw: np.ndarray,
+    dt: np.ndarray,
+    time: np.ndarray,
+    parameters: np.ndarray,
+    track: np.ndarray,
+    times: np.ndarray,
+    error: np.ndarray,
+    compass_heading: np.ndarray,
+    available: np.ndarray,
+    bias_index: int,
+    variance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(innovation, H, variance, valid (K, C), every instant inside the block) of
+    ``models.compass.CompassHeading.measure`` on an ``ErrorStateContext`` (its generic route
+    the reference): θ̂(t_c) and ∂δθ(t_c)/∂δ by :func:`heading_query`, H = ∂δθ/∂δ − e_{b_c}
+    (``bias_index`` the parameter's index, column 5 + index), y = wrap(ψ_raw + b̂_c − θ̂(t_c)) −
+    H δ̂⁻ (``error`` δ̂⁻ (K, n)); rows of unavailable samples zero and invalid."""
+    heading, jacobian, inside = heading_query(
+        final_heading,
+        heading_increment,
+        heading_source,
+        encoder_rate,
+        raw,
+        dt,
+        time,
+        parameters,
+        track,
+        times,
+        error.shape[1],
+    )
+    runs, count = heading.shape
+    n = error.shape[1]
+    column = 5 + bias_index
+    innovation = np.zeros((runs, count))
+    variances = np.full((runs, count), variance)
+    for k in range(runs):
+        bias = parameters[k, bias_index]
+        for c in range(count):
+            jacobian[k, c, column] -= 1.0
+            if not available[k, c]:
+                jacobian[k, c, :] = 0.0
+                continue
+            predicted = 0.0
+            for i in range(n):
+                predicted += jacobian[k, c, i] * error[k, i]
+            innovation[k, c] = _wrap(compass_heading[k, c] + bias - heading[k, c]) - predicted
+    return innovation, jacobian, variances, available.copy(), inside
+
+
 # ------------------------------------------------------------------- direct-model rows
 #: first parameter column of the direct state (``direct_model._OFFSET``) and its count phases
 _DIRECT_PARAMETERS, _DIRECT_PHASES = 6, 16
+
+
+@compiled
+def direct_compass_rows(
+    state: np.ndarray,
+    start_time: float,
+    times: np.ndarray,
+    compass_heading: np.ndarray,
+    available: np.ndarray,
+    bias_column: int,
+    variance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(innovation, H, variance, valid) (K, C) of ``models.compass.CompassHeading.measure`` on a
+    ``DirectContext`` (its generic route the reference): θ(t_c) = θ_s + ω·(t_c − t_s) along the
+    interval's arc, H = e_θ + (t_c − t_s)·e_ω − e_{b_c}, y = wrap(ψ_raw + b̂_c − θ(t_c)) (a total
+    state is linearised at its own mean: no H δ term); rows of unavailable samples zero and
+    invalid. Columns θ = 2, ω = 4 of the direct state (``direct_model``)."""
+    runs, n = state.shape
+    count = times.shape[0]
+    innovation = np.zeros((runs, count))
+    jacobian = np.zeros((runs, count, n))
+    variances = np.full((runs, count), variance)
+    for k in range(runs):
+        for c in range(count):
+            if not available[k, c]:
+                continue
+            offset = times[c] - start_time
+            jacobian[k, c, 2] = 1.0
+            jacobian[k, c, 4] = offset
+            jacobian[k, c, bias_column] -= 1.0
+            heading = state[k, 2] + state[k, 4] * offset
+            innovation[k, c] = _wrap(compass_heading[k, c] + state[k, bias_column] - heading)
+    return innovation, jacobian, variances, available.copy()
 
 
 @compiled
@@ -1278,6 +1368,9 @@ def warm_up() -> None:
         1e-8,
     )
     gyro_rows(state, f(k), one_run, 0.1, one_run > 0, 1e-3)
+    direct_compass_rows(
+        state, 0.0, np.ones(1), f((k, 1)), np.ones((k, 1), dtype=np.bool_), 15, 1e-4
+    )
     accelerometer_rows(state, f(k), f(k), one_run, 0.1, one_run > 0, 1e-2)
     heading_query(
         f(k),
@@ -1291,4 +1384,21 @@ def warm_up() -> None:
         np.ones(k),
         np.ones(1),
         19,
+    )
+    compass_model_rows(
+        f(k),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, j)),
+        f((k, j, 5)),
+        np.ones(j),
+        np.ones(j),
+        f((k, 10)),
+        np.ones(k),
+        np.ones(1),
+        f((k, 19)),
+        f((k, 1)),
+        np.ones((k, 1), dtype=np.bool_),
+        9,
+        1e-4,
     )

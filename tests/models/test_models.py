@@ -202,3 +202,29 @@ def test_compiled_direct_rows_equal_the_numpy_route(model, linearised: bool) -> 
     if isinstance(model, WheelSpeedReadings):
         assert want.variance[1, 0] < want.variance[0, 0]  # standing: the standstill figure
         assert np.abs(want.jacobian[..., 16:]).max() > 0  # phase columns where covered
+
+
+def test_compiled_direct_compass_rows_equal_the_generic_route() -> None:
+    """CompassHeading on the direct filter's context: the one-call route (``compass_rows``)
+    equals the model's generic route through ``heading_at`` and ``parameter``; readings across
+    ±π, a missing reading and a sample off the navigation grid."""
+    from fusion_arch.models.compass import CompassHeading
+
+    block = random_inputs(RUNS, 20, seed=140, modes=False)
+    rng = np.random.default_rng(141)
+    times = np.sort(rng.uniform(block.start_time + 1e-6, block.end_time, 6))
+    step = np.searchsorted(block.time, times, side="left")
+    step[-1] = -1
+    heading = rng.uniform(-np.pi, np.pi, (RUNS, times.size))
+    heading[:, 0] = np.pi - 1e-3
+    heading[1, 2] = np.nan
+    block = block.unchecked_copy(compass_time=times, compass_heading=heading, compass_step=step)
+    x = np.zeros((RUNS, TOTAL_STATE.size))
+    x[:, :16] = direct_state(random_states(RUNS, seed=142)[:, :3], random_parameters(RUNS, 143))
+    x[:, 3:6] = rng.uniform(-0.6, 0.6, (RUNS, 3))
+    context = _direct_context(x, block)
+    model = CompassHeading(2e-4)
+    want = model.measure(context, compiled=False)
+    assert_rows_equal(model.measure(context), want, tolerance=1e-14)
+    assert want.valid.sum() == RUNS * 5 - 1
+    assert np.abs(want.innovation).max() > 0.5

@@ -180,3 +180,43 @@ def test_compiled_count_phases_of_a_direct_transition_equal_the_numpy_route() ->
     np.testing.assert_array_equal(got_f, want_f)
     np.testing.assert_allclose(got_q, want_q, rtol=0, atol=1e-15 * np.abs(want_q).max())
     assert want_q[2, 18, 18] == 0.0 and want_q[2, 19, 19] > 0.0  # the standing left wheel
+
+
+def _with_compass(context: ErrorStateContext, samples: int, seed: int) -> ErrorStateContext:
+    """``context`` with compass samples inside its block: headings across ±π (the wrap), a
+    missing reading (NaN) and a sample off the navigation grid (step −1)."""
+    block = context.block
+    rng = np.random.default_rng(seed)
+    times = np.sort(rng.uniform(block.start_time + 1e-6, block.end_time, samples))
+    step = np.searchsorted(block.time, times, side="left")
+    step[-1] = -1
+    heading = rng.uniform(-np.pi, np.pi, (RUNS, samples))
+    heading[:, 0] = np.pi - 1e-3  # next to the wrap
+    heading[2, 1] = np.nan
+    block = block.unchecked_copy(compass_time=times, compass_heading=heading, compass_step=step)
+    return replace(context, block=block)
+
+
+@pytest.mark.parametrize(("steps", "modes"), [(1, False), (12, False), (40, True)])
+def test_compiled_compass_rows_equal_the_generic_route(steps: int, modes: bool) -> None:
+    """CompassHeading on the error-state context: the one-call route (``compass_rows``) equals
+    the model's generic route through ``heading_at`` and ``parameter``."""
+    from fusion_arch.models.compass import CompassHeading
+
+    context = _with_compass(_context(steps, modes, error_std=0.01), samples=5, seed=steps)
+    model = CompassHeading(3e-4)
+    want = model.measure(context, compiled=False)
+    got = model.measure(context)
+    assert_rows_equal(got, want)
+    assert want.valid.sum() == RUNS * 4 - 1  # the NaN and the off-grid sample are invalid
+    assert np.abs(want.innovation).max() > 0.5  # real residuals, some across the wrap
+    assert np.abs(want.jacobian[:, :, 5:15]).max() > 0
+
+
+def test_compiled_compass_rows_without_samples() -> None:
+    from fusion_arch.models.compass import CompassHeading
+
+    context = _context(12, False)
+    rows = CompassHeading(3e-4).measure(context)
+    assert rows.size == 0 and rows.innovation.shape == (RUNS, 0)
+    assert rows.jacobian.shape == (RUNS, 0, ERROR_STATE.size)
