@@ -50,6 +50,7 @@ from fusion_arch.nav.error_model import (
     predicted_angular_rate_difference,
     predicted_velocity_difference,
     step_jacobians,
+    transition_arguments,
 )
 from fusion_arch.nav.navigation import INS_ACCELEROMETER, THETA, VX, NavTrajectory
 from fusion_arch.nav.preintegration import NavInputs
@@ -287,27 +288,14 @@ class ErrorStateTransition:
     def block(
         self, trajectory: NavTrajectory, compiled: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(Φ, Q_d) (K, 19, 19) of the block. ``compiled``: the count phases appended in one
-        numba call (:func:`fusion_arch.nav.compiled.count_phase_transition`); else by the numpy
-        route below, its reference (equal to round-off,
-        ``tests/nav/test_compiled_context_rows.py``)."""
-        model = block_error_model(trajectory, self.noise)
+        """(Φ, Q_d) (K, 19, 19) of the block. ``compiled``: the step noise, the 15-state
+        transition and the count phases in one numba call
+        (:func:`fusion_arch.nav.compiled.error_state_transition`); else ``block_error_model``
+        and the count phases appended by the numpy route below, its reference (equal to
+        round-off, ``tests/nav/test_compiled_context_rows.py``)."""
         if compiled:
-            from fusion_arch.nav.compiled import count_phase_transition  # numba: loaded on use
-
-            inputs = trajectory.inputs
-            return count_phase_transition(
-                model.transition,
-                model.process_noise,
-                contiguous(inputs.encoder_left),
-                contiguous(inputs.encoder_right),
-                contiguous(inputs.encoder_available, np.bool_),
-                contiguous(inputs.dt),
-                contiguous(trajectory.parameters),
-                np.ascontiguousarray(trajectory.final_state[:, THETA]),
-                phase_variance(self.tick_length_m),
-                True,
-            )
+            return self._compiled_block(trajectory)
+        model = block_error_model(trajectory, self.noise)
         k = model.transition.shape[0]
         f_phase, g_phase = phase_transition(trajectory.inputs, self.tick_length_m)
         counting = g_phase[:, END, :].diagonal(axis1=1, axis2=2)  # (K, 2)
@@ -326,6 +314,23 @@ class ErrorStateTransition:
         q[:, :_N15, :_N15] = model.process_noise
         q += phase_variance(self.tick_length_m) * g @ np.swapaxes(g, 1, 2)
         return phi, q
+
+    def _compiled_block(self, trajectory: NavTrajectory) -> tuple[np.ndarray, np.ndarray]:
+        from fusion_arch.nav.compiled import error_state_transition  # numba: loaded on use
+
+        inputs, noise = trajectory.inputs, self.noise
+        return error_state_transition(
+            *transition_arguments(trajectory),
+            float(noise.encoder_speed_std),
+            float(noise.gyro_noise_density),
+            float(noise.accel_noise_density),
+            contiguous(noise.parameter_random_walk),
+            contiguous(inputs.encoder_left),
+            contiguous(inputs.encoder_right),
+            contiguous(inputs.encoder_available, np.bool_),
+            np.ascontiguousarray(trajectory.final_state[:, THETA]),
+            phase_variance(self.tick_length_m),
+        )
 
 
 def _rows(

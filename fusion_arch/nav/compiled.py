@@ -90,6 +90,7 @@ __all__ = [
     "compass_model_rows",
     "count_phase_transition",
     "direct_compass_rows",
+    "error_state_transition",
     "gyro_rows",
     "heading_query",
     "heading_rows",
@@ -1249,6 +1250,79 @@ def count_phase_transition(
 
 
 @compiled
+def error_state_transition(
+    before: np.ndarray,
+    speed: np.ndarray,
+    dt: np.ndarray,
+    turn: np.ndarray,
+    heading_source: np.ndarray,
+    speed_source: np.ndarray,
+    ins_source: np.ndarray,
+    encoder_speed: np.ndarray,
+    encoder_rate: np.ndarray,
+    accel_increment: np.ndarray,
+    raw: np.ndarray,
+    parameters: np.ndarray,
+    track: np.ndarray,
+    encoder_speed_std: float,
+    gyro_noise_density: float,
+    accel_noise_density: float,
+    parameter_random_walk: np.ndarray,
+    encoder_left: np.ndarray,
+    encoder_right: np.ndarray,
+    encoder_available: np.ndarray,
+    final_heading: np.ndarray,
+    phase_variance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ, Q_d) (K, 19, 19) of ``models.error_state.ErrorStateTransition.block`` in one call:
+    the step noise of ``nav.error_model.ErrorStateNoise.step_variances`` (σ_enc per wheel,
+    N_g²Δt, N_a²Δt, q_p²Δt), :func:`block_transition` and the count phases of
+    :func:`count_phase_transition` coupled to the position (the indirect error state); the
+    route through those pieces separately is its reference."""
+    steps = dt.shape[0]
+    n_p = parameter_random_walk.shape[0]
+    sigma = np.empty((steps, 5))
+    walk = np.empty((steps, n_p))
+    for j in range(steps):
+        sigma[j, 0] = math.sqrt(encoder_speed_std**2)
+        sigma[j, 1] = sigma[j, 0]
+        sigma[j, 2] = math.sqrt(gyro_noise_density**2 * dt[j])
+        sigma[j, 3] = math.sqrt(accel_noise_density**2 * dt[j])
+        sigma[j, 4] = sigma[j, 3]
+        for i in range(n_p):
+            walk[j, i] = parameter_random_walk[i] ** 2 * dt[j]
+    phi, q = block_transition(
+        before,
+        speed,
+        dt,
+        turn,
+        heading_source,
+        speed_source,
+        ins_source,
+        encoder_speed,
+        encoder_rate,
+        accel_increment,
+        raw,
+        parameters,
+        track,
+        sigma,
+        walk,
+    )
+    return count_phase_transition(
+        phi,
+        q,
+        encoder_left,
+        encoder_right,
+        encoder_available,
+        dt,
+        parameters,
+        final_heading,
+        phase_variance,
+        True,
+    )
+
+
+@compiled
 def smoothed_gyro_rate(
     available: np.ndarray,
     dt: np.ndarray,
@@ -1296,6 +1370,30 @@ def warm_up() -> None:
         np.ones(k),
         f((j, 5)),
         f((j, 10)),
+    )
+    error_state_transition(
+        f((k, j, 5)),
+        f((k, j)),
+        np.ones(j),
+        f((k, j)),
+        f((k, j), dtype=np.int8),
+        f((k, j), dtype=np.int8),
+        f((k, j), dtype=np.int8),
+        f((k, j)),
+        f((k, j)),
+        f((k, j, 2)),
+        f((k, j, 5)),
+        f((k, 10)),
+        np.ones(k),
+        1e-3,
+        1e-3,
+        1e-3,
+        f(10),
+        f((k, j)),
+        f((k, j)),
+        np.ones((k, j), dtype=np.bool_),
+        f(k),
+        1e-8,
     )
     ones = np.ones((k, 10))
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)

@@ -513,9 +513,20 @@ def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> Bloc
     width."""
     from fusion_arch.nav.compiled import block_transition  # numba: loaded on first use
 
-    inputs, inc = trajectory.inputs, trajectory.increments
-    variances = noise.step_variances(inputs.dt)
+    variances = noise.step_variances(trajectory.inputs.dt)
     phi, q = block_transition(
+        *transition_arguments(trajectory),
+        contiguous(np.sqrt(variances[:, :N_NAV])),
+        contiguous(variances[:, _PARAM]),
+    )
+    return BlockTransition(transition=phi, process_noise=q)
+
+
+def transition_arguments(trajectory: NavTrajectory) -> tuple[np.ndarray, ...]:
+    """The trajectory's arguments of :func:`fusion_arch.nav.compiled.block_transition` (all
+    but the step noise), in its layout."""
+    inputs, inc = trajectory.inputs, trajectory.increments
+    return (
         contiguous(trajectory.previous_states),
         contiguous(trajectory.speed),
         contiguous(inputs.dt),
@@ -529,10 +540,7 @@ def block_error_model(trajectory: NavTrajectory, noise: ErrorStateNoise) -> Bloc
         trajectory.raw,
         contiguous(trajectory.parameters),
         contiguous(inc.track_width),
-        contiguous(np.sqrt(variances[:, :N_NAV])),
-        contiguous(variances[:, _PARAM]),
     )
-    return BlockTransition(transition=phi, process_noise=q)
 
 
 #: Linearisation points of :func:`velocity_difference`'s Jacobian (see there).
