@@ -90,6 +90,7 @@ __all__ = [
     "compass_model_rows",
     "count_phase_transition",
     "direct_compass_rows",
+    "direct_prediction",
     "error_state_transition",
     "gyro_rows",
     "heading_query",
@@ -1323,6 +1324,66 @@ def error_state_transition(
 
 
 @compiled
+def direct_prediction(
+    state: np.ndarray,
+    duration: float,
+    jerk_density: float,
+    angular_acceleration_density: float,
+    parameter_random_walk: np.ndarray,
+    encoder_left: np.ndarray,
+    encoder_right: np.ndarray,
+    encoder_available: np.ndarray,
+    dt: np.ndarray,
+    phase_variance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x⁻ (K, 20), F (K, 20, 20), Q (K, 20, 20)) of ``schemes.direct_filter.predicted_interval``
+    (its numpy route the reference): the direct model's velocity step over ``duration`` [s]
+    (``nav.direct_model.predict_velocities``: v += a·Δ, F = I + Δ e_v e_aᵀ, Q of
+    ``DirectProcessNoise.covariance``) with the count phases appended uncoupled
+    (:func:`count_phase_transition`), and x⁻ = F x with the core part moved as above. Columns
+    v = 3, a = 5, ω = 4, parameters 6 … 15 of the direct state."""
+    runs, size = state.shape
+    core = size - 4
+    f_core = np.zeros((runs, core, core))
+    q_core = np.zeros((runs, core, core))
+    qj = jerk_density**2
+    for k in range(runs):
+        for i in range(core):
+            f_core[k, i, i] = 1.0
+        f_core[k, 3, 5] = duration
+        q_core[k, 3, 3] = qj * duration**3 / 3.0
+        q_core[k, 3, 5] = qj * duration**2 / 2.0
+        q_core[k, 5, 3] = q_core[k, 3, 5]
+        q_core[k, 5, 5] = qj * duration
+        q_core[k, 4, 4] = angular_acceleration_density**2 * duration
+        for i in range(parameter_random_walk.shape[0]):
+            q_core[k, 6 + i, 6 + i] = parameter_random_walk[i] ** 2 * duration
+    f, q = count_phase_transition(
+        f_core,
+        q_core,
+        encoder_left,
+        encoder_right,
+        encoder_available,
+        dt,
+        np.zeros((runs, parameter_random_walk.shape[0])),
+        np.zeros(runs),
+        phase_variance,
+        False,
+    )
+    x = np.empty((runs, size))
+    for k in range(runs):
+        for i in range(size):
+            total = 0.0
+            for j in range(size):
+                total += f[k, i, j] * state[k, j]
+            x[k, i] = total
+        for i in range(core):
+            x[k, i] = state[k, i]
+        x[k, 3] += state[k, 5] * duration
+    return x, f, q
+
+
+@compiled
 def smoothed_gyro_rate(
     available: np.ndarray,
     dt: np.ndarray,
@@ -1393,6 +1454,18 @@ def warm_up() -> None:
         f((k, j)),
         np.ones((k, j), dtype=np.bool_),
         f(k),
+        1e-8,
+    )
+    direct_prediction(
+        f((k, 20)),
+        0.1,
+        1e-2,
+        1e-2,
+        f(10),
+        f((k, j)),
+        f((k, j)),
+        np.ones((k, j), dtype=np.bool_),
+        np.ones(j),
         1e-8,
     )
     ones = np.ones((k, 10))

@@ -171,14 +171,15 @@ class NavInputs:
         """(K, C) bool: the compass sample exists in that run and lies on the grid."""
         return np.isfinite(self.compass_heading) & (self.compass_step >= 0)[None, :]
 
-    def block(self, start: int, stop: int) -> NavInputs:
-        """The steps ``start:stop`` (and the compass samples inside them, re-indexed)."""
+    def block(self, start: int, stop: int, compass_samples: np.ndarray | None = None) -> NavInputs:
+        """The steps ``start:stop`` (and the compass samples inside them, re-indexed);
+        ``compass_samples``: their :meth:`compass_samples`, if the caller has them already."""
         if not 0 <= start < stop <= self.steps:
             raise ValueError(
                 f"nav block [{start}, {stop}) must be a non-empty range inside [0, {self.steps})"
             )
         s = slice(start, stop)
-        inside = self.compass_samples(start, stop)
+        inside = self.compass_samples(start, stop) if compass_samples is None else compass_samples
         return self.unchecked_copy(
             time=self.time[s],
             dt=self.dt[s],

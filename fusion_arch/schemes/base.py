@@ -516,7 +516,8 @@ class FilteringScheme(Scheme):
         bounded = self._bounded_columns()
         bound_hits = np.zeros(inputs.runs, dtype=np.int64)
         for m, steps in enumerate(blocks):
-            interval = Interval(m, steps, inputs.block(steps.start, steps.stop))
+            compass_samples = inputs.compass_samples(steps.start, steps.stop)
+            interval = Interval(m, steps, inputs.block(steps.start, steps.stop, compass_samples))
             with clock("navigation"):
                 navigation = self.navigate(belief, interval)
             with clock("filter"):
@@ -531,7 +532,7 @@ class FilteringScheme(Scheme):
                     rows,
                     belief.covariance,
                     decisions,
-                    inputs.compass_samples(steps.start, steps.stop),
+                    compass_samples,
                     gating,
                 )
                 result = self._update(belief, rows)

@@ -25,10 +25,11 @@ from typing import ClassVar
 import numpy as np
 
 from fusion_arch.gating import CompassGate
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import low_pass
 from fusion_arch.models.compass import CompassHeading
-from fusion_arch.models.count_phase import initial_covariance, with_count_phases
+from fusion_arch.models.count_phase import initial_covariance, phase_variance, with_count_phases
 from fusion_arch.models.total_state import (
     N_CORE,
     TOTAL_STATE,
@@ -130,10 +131,9 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
     def predict(self, belief: Belief, interval: Interval, navigation: None) -> DirectContext:
         block = interval.block
         readings = self.interval_readings(belief, interval)
-        x16, f16, q16 = predict_velocities(core(belief.mean), readings.duration, self.process_noise)
-        f, q = with_count_phases(f16, q16, block, self.tuning.encoder_tick_m)
-        x = np.einsum("kij,kj->ki", f, belief.mean)
-        x[:, :N_CORE] = x16
+        x, f, q = predicted_interval(
+            belief.mean, readings.duration, self.process_noise, block, self.tuning.encoder_tick_m
+        )
         belief.mean, belief.covariance = self.filter_settings.backend.predict(
             belief.mean, belief.covariance, f, q, propagated_mean=x
         )
@@ -172,6 +172,41 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
     def output_parameters(self, belief: Belief) -> tuple[np.ndarray, np.ndarray]:
         variances = np.diagonal(belief.covariance, axis1=1, axis2=2)[:, _PARAMETERS]
         return belief.mean[:, _PARAMETERS], variances
+
+
+def predicted_interval(
+    mean: np.ndarray,
+    duration: float,
+    process_noise: DirectProcessNoise,
+    block: NavInputs,
+    tick_length_m: float,
+    compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x⁻ (K, 20), F, Q (K, 20, 20)) of the interval's velocity step
+    (``nav.direct_model.predict_velocities``) with the count phases appended
+    (``count_phase.with_count_phases``): x⁻ = F x, its core part the model's prediction.
+    ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.direct_prediction`); else the
+    numpy route below, its reference (``tests/schemes/test_direct_filter_structure.py``)."""
+    if compiled:
+        from fusion_arch.nav.compiled import direct_prediction  # numba: loaded on first use
+
+        return direct_prediction(
+            contiguous(mean),
+            float(duration),
+            float(process_noise.jerk_density),
+            float(process_noise.angular_acceleration_density),
+            contiguous(process_noise.parameter_random_walk),
+            contiguous(block.encoder_left),
+            contiguous(block.encoder_right),
+            contiguous(block.encoder_available, np.bool_),
+            contiguous(block.dt),
+            phase_variance(tick_length_m),
+        )
+    x16, f16, q16 = predict_velocities(core(mean), duration, process_noise)
+    f, q = with_count_phases(f16, q16, block, tick_length_m)
+    x = np.einsum("kij,kj->ki", f, mean)
+    x[:, :N_CORE] = x16
+    return x, f, q
 
 
 def transform_rows(covariance: np.ndarray, rows: np.ndarray, index: slice) -> np.ndarray:
