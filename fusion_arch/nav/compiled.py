@@ -98,6 +98,7 @@ __all__ = [
     "navigate",
     "pose_advance",
     "rate_model_rows",
+    "se2_retract",
     "smoothed_gyro_rate",
     "velocity_model_rows",
     "velocity_rows",
@@ -1384,6 +1385,30 @@ def direct_prediction(
 
 
 @compiled
+def se2_retract(state: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """(K, 5) ``schemes.invariant_ekf.retract`` (its numpy route the reference): exp(ζ) X̂ for
+    the navigation part of ζ — position and velocity rotated by φ = ζ_θ plus V(φ) times their
+    ζ parts, V the SE(2) left Jacobian [[a, −b], [b, a]] with a = sin φ/φ, b = (1 − cos φ)/φ
+    (1 − φ²/6 and φ/2 for |φ| < 1e-6), heading θ + φ wrapped."""
+    runs = state.shape[0]
+    out = np.empty((runs, 5))
+    for k in range(runs):
+        phi = zeta[k, 2]
+        if abs(phi) < 1e-6:
+            a, b = 1.0 - phi**2 / 6.0, phi / 2.0
+        else:
+            a, b = math.sin(phi) / phi, (1.0 - math.cos(phi)) / phi
+        c, s = math.cos(phi), math.sin(phi)
+        for first in (0, 3):
+            x, y = state[k, first], state[k, first + 1]
+            zx, zy = zeta[k, first], zeta[k, first + 1]
+            out[k, first] = (c * x - s * y) + (a * zx + -b * zy)
+            out[k, first + 1] = (s * x + c * y) + (b * zx + a * zy)
+        out[k, 2] = _wrap(state[k, 2] + phi)
+    return out
+
+
+@compiled
 def smoothed_gyro_rate(
     available: np.ndarray,
     dt: np.ndarray,
@@ -1468,6 +1493,7 @@ def warm_up() -> None:
         np.ones(j),
         1e-8,
     )
+    se2_retract(f((k, 5)), f((k, 19)))
     ones = np.ones((k, 10))
     navigate(f((k, 5)), f((k, j, 5)), f((k, j, 3)) == 0, np.ones(j), f((k, 10)), 0.5)
     b = np.ones((k, j, 3), dtype=np.bool_)

@@ -33,6 +33,7 @@ from dataclasses import replace
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import MeasurementRows
 from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext
@@ -92,8 +93,14 @@ def se2_left_jacobian(angle: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([a, -b], axis=-1), np.stack([b, a], axis=-1)], axis=-2)
 
 
-def retract(state: np.ndarray, zeta: np.ndarray) -> np.ndarray:
-    """exp(ζ) X̂ for the navigation part of ζ (K, 5): the corrected navigation state."""
+def retract(state: np.ndarray, zeta: np.ndarray, compiled: bool = True) -> np.ndarray:
+    """exp(ζ) X̂ for the navigation part of ζ (K, 5): the corrected navigation state.
+    ``compiled``: one numba call (:func:`fusion_arch.nav.compiled.se2_retract`); else the numpy
+    route below, its reference (``tests/schemes/test_invariant_ekf.py``)."""
+    if compiled:
+        from fusion_arch.nav.compiled import se2_retract  # numba: loaded on first use
+
+        return se2_retract(contiguous(state), contiguous(zeta))
     phi = zeta[:, THETA]
     v = se2_left_jacobian(phi)
     out = np.empty_like(state)

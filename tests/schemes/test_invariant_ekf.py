@@ -136,3 +136,19 @@ def test_invariant_ekf_declares_itself_an_indirect_scheme() -> None:
     d = make_scheme("invariant_ekf").description()
     feedback = make_scheme("indirect_feedback").description()
     assert d.kind == "indirect" and d.state == feedback.state and not d.propagates_error_mean
+
+
+def test_compiled_retraction_equals_the_numpy_route() -> None:
+    """Random states and corrections: small angles (the series branch), large ones, and a
+    heading that wraps across ±π."""
+    rng = np.random.default_rng(21)
+    k = 8
+    state = rng.uniform(-3.0, 3.0, (k, 5))
+    state[0, 2] = np.pi - 1e-3
+    zeta = rng.normal(0.0, 0.3, (k, 19))
+    zeta[0, 2] = 0.01  # wraps past π
+    zeta[1, 2] = 3e-7  # series branch
+    zeta[2, 2] = 0.0
+    want = retract(state, zeta, compiled=False)
+    np.testing.assert_allclose(retract(state, zeta), want, rtol=1e-14, atol=1e-14)
+    assert want[0, 2] < 0  # wrapped
