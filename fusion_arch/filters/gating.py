@@ -71,7 +71,7 @@ def gate_compass_rows(
     ``covariance`` (K, n, n) is the prior; ``sample_index`` maps the block's compass samples
     (``rows.sample``) to indices of the log's compass stream. ``compiled``: the acceptance and
     the zeroing in one numba call (:func:`fusion_arch.filters.compiled.gate_rows`); else the
-    numpy route below, its reference (``tests/test_gating.py``).
+    numpy route below, its reference (``tests/filters/test_compass_gate_rows.py``).
     """
     columns = _compass_columns(rows.names)
     if columns.size == 0:

@@ -34,8 +34,10 @@ class CompassHeading(MeasurementModel):
 
     def measure(self, context: BlockContext, compiled: bool = True) -> MeasurementRows:
         """The rows of the block's compass samples. A context with a ``compass_rows(variance)``
-        (the error-state context: one numba call) gives them directly when ``compiled``; the
-        generic route below, through the :class:`PoseQuery`, is its reference."""
+        (the error-state and the direct filter's contexts: one numba call each) gives them
+        directly when ``compiled``; the generic route below, through the :class:`PoseQuery`
+        (whose own queries may be compiled, each tested against its numpy route), is its
+        reference."""
         block = context.block
         compass_rows = getattr(context, "compass_rows", None) if compiled else None
         if compass_rows is not None:

@@ -8,7 +8,8 @@ Roth 2012 §2; Maybeck 1979 ch. 6); this module wraps it as models that own thei
 * :class:`VelocityDifference`: INS minus encoder world velocity, as along/across-heading rows;
 * :class:`YawRateDifference`: encoder minus gyro yaw rate over the block;
 * the compass rows are :class:`fusion_arch.models.compass.CompassHeading`, written against the
-  :class:`ErrorStateContext` pose query.
+  :class:`ErrorStateContext` pose query (the reference of the context's one-call
+  ``compass_rows``).
 
 In the filter the innovation of a row is z − H δ̂⁻ (δ̂⁻ the predicted error: zero after a
 feedback reset).
@@ -196,6 +197,7 @@ class ErrorStateContext:
             contiguous(block.compass_heading),
             contiguous(block.compass_available, np.bool_),
             P.PARAMETER_INDEX["b_compass"],
+            ERROR_STATE.index("db_compass"),
             float(variance),
         )
         if not inside:

@@ -6,7 +6,8 @@ derived in :mod:`fusion_arch.nav.direct_model` (Sasiadek & Hartana 2000; Nasir &
 this module wraps it as models that own their noise:
 
 * :class:`DirectContext`: the direct filter's view of one interval (pose query included, so the
-  generic compass rows of :mod:`fusion_arch.models.compass` serve it too);
+  generic compass rows of :mod:`fusion_arch.models.compass` serve it too, as the reference of its
+  one-call ``compass_rows``);
 * :class:`WheelSpeedReadings` (2 rows), :class:`GyroReading` (1), :class:`AccelerometerReadings`
   (2): y = z − h(x̂⁻), H = ∂h/∂x at the predicted state x̂⁻, R for white sensor noise of the
   interval means (:func:`~fusion_arch.nav.direct_model.measurement_variances`).

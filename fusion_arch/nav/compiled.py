@@ -863,12 +863,14 @@ def compass_model_rows(
     compass_heading: np.ndarray,
     available: np.ndarray,
     bias_index: int,
+    bias_column: int,
     variance: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """(innovation, H, variance, valid (K, C), every instant inside the block) of
     ``models.compass.CompassHeading.measure`` on an ``ErrorStateContext`` (its generic route
     the reference): θ̂(t_c) and ∂δθ(t_c)/∂δ by :func:`heading_query`, H = ∂δθ/∂δ − e_{b_c}
-    (``bias_index`` the parameter's index, column 5 + index), y = wrap(ψ_raw + b̂_c − θ̂(t_c)) −
+    (``bias_index`` the parameter's index among the parameters, ``bias_column`` its error-state
+    column), y = wrap(ψ_raw + b̂_c − θ̂(t_c)) −
     H δ̂⁻ (``error`` δ̂⁻ (K, n)); rows of unavailable samples zero and invalid."""
     heading, jacobian, inside = heading_query(
         final_heading,
@@ -885,7 +887,7 @@ def compass_model_rows(
     )
     runs, count = heading.shape
     n = error.shape[1]
-    column = 5 + bias_index
+    column = bias_column
     innovation = np.zeros((runs, count))
     variances = np.full((runs, count), variance)
     for k in range(runs):
@@ -1597,5 +1599,6 @@ def warm_up() -> None:
         f((k, 1)),
         np.ones((k, 1), dtype=np.bool_),
         9,
+        14,
         1e-4,
     )

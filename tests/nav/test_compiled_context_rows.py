@@ -210,7 +210,7 @@ def test_compiled_compass_rows_equal_the_generic_route(steps: int, modes: bool) 
     assert_rows_equal(got, want)
     assert want.valid.sum() == RUNS * 4 - 1  # the NaN and the off-grid sample are invalid
     assert np.abs(want.innovation).max() > 0.5  # real residuals, some across the wrap
-    assert np.abs(want.jacobian[:, :, 5:15]).max() > 0
+    assert np.abs(want.jacobian[:, :, 5:14]).max() > 0  # the heading chain's parameter columns
 
 
 def test_compiled_compass_rows_without_samples() -> None:

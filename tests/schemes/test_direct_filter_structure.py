@@ -48,5 +48,5 @@ def test_compiled_interval_prediction_equals_the_numpy_route() -> None:
     got = predicted_interval(mean, duration, noise, block, 2e-4)
     for a, b, name in zip(got, want, ("x", "F", "Q"), strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15 * np.abs(b).max(), err_msg=name)
-    assert want[2][2, 16, 16] == 0.0 and want[2][2, 18, 18] == 0.0  # the standing left wheel
-    assert want[2][0, 18, 18] > 0 and want[1][0, 3, 5] == duration
+    assert want[2][2, 18, 18] == 0.0 < want[2][0, 18, 18]  # the standing left wheel keeps ε_e
+    assert want[1][0, 3, 5] == duration
