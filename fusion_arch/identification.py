@@ -65,9 +65,14 @@ Methods (T: a stream's median sample period [s]):
   robot.
 * **Effective track width** (skid steer; Mandow et al., "Experimental kinematics for wheeled
   skid-steer mobile robots", IROS 2007, measured effective track widths up to twice the
-  geometric one): k from that least-squares fit over the moving windows (k = 1 unless at least
-  three windows turn faster than ``turning_rate_rad_per_s``), so the prior mean of s_track (true track = (1 + s_track)·b_nominal)
-  is 1/k − 1; its std is ``track_scale_std_min`` or ``track_scale_std_relative``·|s_track|,
+  geometric one): k from that fit over the moving windows (k = 1 unless at least three windows'
+  gyro rate turns faster than ``turning_rate_rad_per_s``), done as the least-squares fit
+  ω_e ≈ ω_g/k − (c/k)·v/b with the gyro as the regressor: its rate noise is orders of magnitude
+  below the wheels', and the wheels' noise in the regressor would bias k towards 0 (regression
+  dilution, Fuller 1987, *Measurement Error Models*: with 0.1 m/s wheel noise per 10 Hz sample
+  on the held-out-like skid steer, s_track came out +0.73 too large, and the Jackal bag's 3.38
+  fell to 1.08 when the fit was turned round). So the prior mean of s_track (true track =
+  (1 + s_track)·b_nominal) is 1/k − 1; its std is ``track_scale_std_min`` or ``track_scale_std_relative``·|s_track|,
   whichever is larger (the effective track of a skid steer varies with ground and turn radius).
   A log with no sensor besides the wheels cannot observe any wheel scale: their prior std is 0
   (not estimated), since a filter would otherwise move them with nothing but its prior.
@@ -665,7 +670,9 @@ def _track_and_consistency(
     w_gyro = _window_means(gyro.t, gyro.values[0, :, 0] - gyro_bias, edges)
     w_fwd = _window_means(enc.t, 0.5 * (v[:, 1] + v[:, 0]) / b_nominal, edges)
     ok = np.isfinite(w_enc) & np.isfinite(w_gyro) & np.isfinite(w_fwd)
-    turning = ok & (np.abs(w_enc) > s.turning_rate_rad_per_s)
+    # turning by the gyro: the fit below has the gyro as its regressor, and windows chosen by the
+    # noisy encoder rate (its response) would bias it
+    turning = ok & (np.abs(w_gyro) > s.turning_rate_rad_per_s)
     moving = ok & (
         np.maximum(np.abs(w_enc), np.abs(w_fwd)) * b_nominal >= s.stationary_speed_m_per_s
     )
@@ -678,10 +685,18 @@ def _track_and_consistency(
             / max(np.sum(w_fwd[moving] ** 2), 1e-300)
         )
     else:
-        # ω_g ≈ k ω_e + c v/b: k the track ratio, c the differential wheel-scale error
-        design = np.stack([w_enc[moving], w_fwd[moving]], axis=1)
-        (k, c), *_ = np.linalg.lstsq(design, w_gyro[moving], rcond=None)
-        k, c = float(k), float(c)
+        # ω_g ≈ k ω_e + c v/b (k the track ratio, c the differential wheel-scale error), fitted
+        # as ω_e ≈ a ω_g + d v/b with k = 1/a, c = −d k: the gyro, whose rate noise is orders of
+        # magnitude below the wheels', is the regressor. Regressing the other way puts the
+        # wheels' noise in the regressor and biases k towards 0 (regression dilution; errors in
+        # variables, Fuller 1987, *Measurement Error Models*, §1.1): s_track was +0.73 too
+        # large with 0.1 m/s wheel noise per 10 Hz sample (tests/test_identification.py).
+        design = np.stack([w_gyro[moving], w_fwd[moving]], axis=1)
+        (a, d), *_ = np.linalg.lstsq(design, w_enc[moving], rcond=None)
+        if not (np.isfinite(a) and a > 0):
+            return 1.0, 0.0, int(np.count_nonzero(turning))
+        k = 1.0 / float(a)
+        c = -float(d) * k
     # the white per-sample noise that covers the disagreement at every time scale from the base
     # window up to consistency_max_window_s (errors correlated over seconds — a skid steer's
     # turns, slip — need more white noise than the shortest window shows)

@@ -191,6 +191,31 @@ def test_skid_steer_track_width_identified() -> None:
     assert prior.std >= 0.25 * 2.0 * 0.95
 
 
+@pytest.mark.parametrize("noise_m_per_s", [0.3, 1.0])
+def test_track_width_is_not_diluted_by_noisy_wheel_speeds(noise_m_per_s: float) -> None:
+    """The same skid steer with white noise on each wheel speed (as a wheel controller's jittery
+    odometry): the track ratio must come out as without it. Fitting the gyro rate on the noisy
+    encoder rate (the regressor with the noise) biased 1 + s_track high, by 0.26 at 0.3 m/s and
+    2.6 at 1 m/s per 100 Hz sample here (of 3.14); the gyro as the regressor does not."""
+    log = _log("mems_2012_white_encoders")
+    enc = log.streams["encoders"]
+    v = enc.values.copy()
+    mean = 0.5 * (v[..., 0] + v[..., 1])
+    half = 0.5 * (v[..., 1] - v[..., 0])
+    v[..., 0], v[..., 1] = mean - 3.0 * half, mean + 3.0 * half
+    moving = np.abs(v) > 0
+    v += np.where(moving, np.random.default_rng(5).normal(0.0, noise_m_per_s, v.shape), 0.0)
+    streams = {**log.streams, "encoders": type(enc)(t=enc.t, values=v, attrs=enc.attrs)}
+    noisy = SensorLog(
+        streams=streams,
+        initial_pose=log.initial_pose,
+        nominal_track_width_m=log.nominal_track_width_m,
+    )
+    prior = identify_tuning(noisy).tuning.priors["s_track"]
+    expected, true_gyro = _raw_track_ratio(log, 3.0)
+    assert abs((1.0 + prior.mean) - expected) <= expected * (abs(true_gyro) + 0.05)
+
+
 def test_allan_of_white_noise() -> None:
     rng = np.random.default_rng(3)
     period, density = 0.01, 1e-3
