@@ -171,21 +171,29 @@ def test_identification_never_reads_truth() -> None:
     assert a.figures == b.figures
 
 
-def test_skid_steer_track_width_identified() -> None:
-    """A log whose encoders overstate every turn 3× (a skid steer) gets s_track ≈ 2."""
-    log = _log("mems_2012_white_encoders")
+def _skid_steer(log: SensorLog, noise_m_per_s: float = 0.0) -> SensorLog:
+    """``log`` (without truth) with encoders that overstate every turn 3× (a skid steer) and,
+    where a wheel moves, white noise of ``noise_m_per_s`` on each wheel speed."""
     enc = log.streams["encoders"]
     v = enc.values.copy()
     mean = 0.5 * (v[..., 0] + v[..., 1])
     half = 0.5 * (v[..., 1] - v[..., 0])
     v[..., 0], v[..., 1] = mean - 3.0 * half, mean + 3.0 * half
+    if noise_m_per_s > 0:
+        noise = np.random.default_rng(5).normal(0.0, noise_m_per_s, v.shape)
+        v += np.where(np.abs(v) > 0, noise, 0.0)
     streams = {**log.streams, "encoders": type(enc)(t=enc.t, values=v, attrs=enc.attrs)}
-    skid = SensorLog(
+    return SensorLog(
         streams=streams,
         initial_pose=log.initial_pose,
         nominal_track_width_m=log.nominal_track_width_m,
     )
-    prior = identify_tuning(skid).tuning.priors["s_track"]
+
+
+def test_skid_steer_track_width_identified() -> None:
+    """A log whose encoders overstate every turn 3× (a skid steer) gets s_track ≈ 2."""
+    log = _log("mems_2012_white_encoders")
+    prior = identify_tuning(_skid_steer(log)).tuning.priors["s_track"]
     expected, true_gyro = _raw_track_ratio(log, 3.0)
     assert abs((1.0 + prior.mean) - expected) <= expected * (abs(true_gyro) + 0.01)
     assert prior.std >= 0.25 * 2.0 * 0.95
@@ -198,20 +206,7 @@ def test_track_width_is_not_diluted_by_noisy_wheel_speeds(noise_m_per_s: float) 
     encoder rate (the regressor with the noise) biased 1 + s_track high, by 0.26 at 0.3 m/s and
     2.6 at 1 m/s per 100 Hz sample here (of 3.14); the gyro as the regressor does not."""
     log = _log("mems_2012_white_encoders")
-    enc = log.streams["encoders"]
-    v = enc.values.copy()
-    mean = 0.5 * (v[..., 0] + v[..., 1])
-    half = 0.5 * (v[..., 1] - v[..., 0])
-    v[..., 0], v[..., 1] = mean - 3.0 * half, mean + 3.0 * half
-    moving = np.abs(v) > 0
-    v += np.where(moving, np.random.default_rng(5).normal(0.0, noise_m_per_s, v.shape), 0.0)
-    streams = {**log.streams, "encoders": type(enc)(t=enc.t, values=v, attrs=enc.attrs)}
-    noisy = SensorLog(
-        streams=streams,
-        initial_pose=log.initial_pose,
-        nominal_track_width_m=log.nominal_track_width_m,
-    )
-    prior = identify_tuning(noisy).tuning.priors["s_track"]
+    prior = identify_tuning(_skid_steer(log, noise_m_per_s)).tuning.priors["s_track"]
     expected, true_gyro = _raw_track_ratio(log, 3.0)
     assert abs((1.0 + prior.mean) - expected) <= expected * (abs(true_gyro) + 0.05)
 

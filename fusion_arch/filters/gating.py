@@ -79,13 +79,12 @@ def gate_compass_rows(
     index = sample_index[rows.sample[columns]]
     if compiled:
         return _gate_compiled(rows, covariance, decisions, index, gate, columns)
-    compass_rows = rows.named(COMPASS_ROW)
-    h = rows.jacobian[:, compass_rows]
-    variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, compass_rows]
-    accept = rows.valid[:, compass_rows] & decisions.field_ok[:, index]
-    accept &= innovation_gate(rows.innovation[:, compass_rows], variance, gate.chi2_probability)
+    h = rows.jacobian[:, columns]
+    variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, columns]
+    accept = rows.valid[:, columns] & decisions.field_ok[:, index]
+    accept &= innovation_gate(rows.innovation[:, columns], variance, gate.chi2_probability)
     decisions.accepted[:, index] = accept
-    return rows.keep(accept, compass_rows)
+    return rows.keep(accept, columns)
 
 
 def _gate_compiled(

@@ -199,8 +199,8 @@ class MeasurementRows:
         return np.array([n == name for n in self.names], dtype=bool)
 
     def keep(self, accepted: np.ndarray, rows: np.ndarray) -> MeasurementRows:
-        """These rows with the entries of ``rows`` (m,) bool that ``accepted`` (K, r) rejects
-        zeroed and marked invalid."""
+        """These rows with the entries of ``rows`` ((m,) bool, or the r row indices) that
+        ``accepted`` (K, r) rejects zeroed and marked invalid."""
         keep = np.ones_like(self.valid)
         keep[:, rows] = accepted
         valid = self.valid & keep

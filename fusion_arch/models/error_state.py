@@ -143,19 +143,8 @@ class ErrorStateContext:
         if compiled:
             from fusion_arch.nav.compiled import heading_query  # numba: loaded on first use
 
-            block, inc = self.block, self.trajectory.increments
             heading, jacobian, inside = heading_query(
-                contiguous(self.final_state[:, THETA]),
-                contiguous(inc.heading_increment),
-                contiguous(inc.heading_source, np.int8),
-                contiguous(inc.encoder_rate),
-                self.trajectory.raw,
-                contiguous(block.dt),
-                contiguous(block.time),
-                contiguous(self.parameters),
-                contiguous(inc.track_width),
-                contiguous(times),
-                ERROR_STATE.size,
+                *self._heading_arguments(), contiguous(times), ERROR_STATE.size
             )
             if not inside:
                 raise ValueError("pose queries must lie inside the nav block")
@@ -170,6 +159,22 @@ class ErrorStateContext:
         jacobian[:, :, N_NAV:_N15] -= np.einsum("cj,kjp->kcp", weights, chain.turn_wrt_parameters)
         return heading, jacobian
 
+    def _heading_arguments(self) -> tuple[np.ndarray, ...]:
+        """The block's arguments of :func:`fusion_arch.nav.compiled.heading_query` (and of
+        ``compass_model_rows``, which calls it), before the query instants."""
+        block, inc = self.block, self.trajectory.increments
+        return (
+            contiguous(self.final_state[:, THETA]),
+            contiguous(inc.heading_increment),
+            contiguous(inc.heading_source, np.int8),
+            contiguous(inc.encoder_rate),
+            self.trajectory.raw,
+            contiguous(block.dt),
+            contiguous(block.time),
+            contiguous(self.parameters),
+            contiguous(inc.track_width),
+        )
+
     def compass_rows(
         self, variance: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -181,17 +186,9 @@ class ErrorStateContext:
         ``tests/nav/test_compiled_context_rows.py``)."""
         from fusion_arch.nav.compiled import compass_model_rows  # numba: loaded on first use
 
-        block, inc = self.block, self.trajectory.increments
+        block = self.block
         innovation, jacobian, variances, valid, inside = compass_model_rows(
-            contiguous(self.final_state[:, THETA]),
-            contiguous(inc.heading_increment),
-            contiguous(inc.heading_source, np.int8),
-            contiguous(inc.encoder_rate),
-            self.trajectory.raw,
-            contiguous(block.dt),
-            contiguous(block.time),
-            contiguous(self.parameters),
-            contiguous(inc.track_width),
+            *self._heading_arguments(),
             contiguous(block.compass_time),
             contiguous(self.error),
             contiguous(block.compass_heading),

@@ -1442,7 +1442,8 @@ def warm_up() -> None:
     k, j = 1, 1
     f = np.zeros
     smoothed_gyro_rate(np.ones((k, j, 3), dtype=np.bool_), np.ones(j), f((k, j)), f(k), 0.5)
-    block_transition(
+    # the trajectory's arguments of block_transition (error_model.transition_arguments' layout)
+    trajectory = (
         f((k, j, 5)),
         f((k, j)),
         np.ones(j),
@@ -1456,23 +1457,10 @@ def warm_up() -> None:
         f((k, j, 5)),
         f((k, 10)),
         np.ones(k),
-        f((j, 5)),
-        f((j, 10)),
     )
+    block_transition(*trajectory, f((j, 5)), f((j, 10)))
     error_state_transition(
-        f((k, j, 5)),
-        f((k, j)),
-        np.ones(j),
-        f((k, j)),
-        f((k, j), dtype=np.int8),
-        f((k, j), dtype=np.int8),
-        f((k, j), dtype=np.int8),
-        f((k, j)),
-        f((k, j)),
-        f((k, j, 2)),
-        f((k, j, 5)),
-        f((k, 10)),
-        np.ones(k),
+        *trajectory,
         1e-3,
         1e-3,
         1e-3,
@@ -1571,7 +1559,8 @@ def warm_up() -> None:
         state, 0.0, np.ones(1), f((k, 1)), np.ones((k, 1), dtype=np.bool_), 15, 1e-4
     )
     accelerometer_rows(state, f(k), f(k), one_run, 0.1, one_run > 0, 1e-2)
-    heading_query(
+    # the block's arguments of heading_query (ErrorStateContext._heading_arguments' layout)
+    heading_block = (
         f(k),
         f((k, j)),
         f((k, j), dtype=np.int8),
@@ -1581,19 +1570,10 @@ def warm_up() -> None:
         np.ones(j),
         f((k, 10)),
         np.ones(k),
-        np.ones(1),
-        19,
     )
+    heading_query(*heading_block, np.ones(1), 19)
     compass_model_rows(
-        f(k),
-        f((k, j)),
-        f((k, j), dtype=np.int8),
-        f((k, j)),
-        f((k, j, 5)),
-        np.ones(j),
-        np.ones(j),
-        f((k, 10)),
-        np.ones(k),
+        *heading_block,
         np.ones(1),
         f((k, 19)),
         f((k, 1)),
