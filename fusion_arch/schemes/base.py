@@ -52,7 +52,7 @@ from __future__ import annotations
 import abc
 import functools
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -92,14 +92,17 @@ class SchemeError(SchemeInputError):
 class FilterSettings:
     """The filter's iteration rate [Hz], its kernel backend, the update form, the output
     decimation ``record_every`` (the Estimate keeps every N-th sample of the output track and of
-    the per-update records, and always the last one; 1: everything; see :class:`Decimation`) and
-    the physical ``parameter_bounds`` every parameter estimate is projected onto."""
+    the per-update records, and always the last one; 1: everything; see :class:`Decimation`),
+    the physical ``parameter_bounds`` every parameter estimate is projected onto, and
+    ``compiled_loop``: run the whole loop as one compiled call where the scheme has one
+    (:meth:`FilteringScheme.compiled_loop`; the Python loop is its reference)."""
 
     rate_hz: float
     backend: KalmanBackend
     sequential_update: bool = True
     record_every: int = 1
     parameter_bounds: ParameterBounds = field(default_factory=ParameterBounds.physical)
+    compiled_loop: bool = True
 
     @classmethod
     def from_config(
@@ -109,6 +112,7 @@ class FilterSettings:
         sequential_update: bool = True,
         record_every: int = 1,
         parameter_bounds: Mapping[str, Any] = MappingProxyType({}),
+        compiled_loop: bool = True,
     ) -> FilterSettings:
         """``parameter_bounds``: name → [low, high] or null replacing the defaults
         (:class:`ParameterBounds`); not given: the defaults."""
@@ -129,6 +133,7 @@ class FilterSettings:
             sequential_update=bool(sequential_update),
             record_every=int(record_every),
             parameter_bounds=bounds,
+            compiled_loop=bool(compiled_loop),
         )
 
 
@@ -402,6 +407,13 @@ class Interval:
     block: NavInputs
 
 
+#: (belief, inputs, blocks, decisions, output, record) -> ((K,) healthy, (K,) bound hits)
+CompiledLoop = Callable[
+    [Belief, NavInputs, Sequence[slice], CompassDecisions, Output, Record],
+    tuple[np.ndarray, np.ndarray],
+]
+
+
 class FilteringScheme(Scheme):
     """A scheme with a Kalman filter: the one filtering loop (module docstring) and its hooks."""
 
@@ -511,6 +523,69 @@ class FilteringScheme(Scheme):
         clock = _Clock()
         with clock("filter"):
             self.plan(belief, inputs, blocks)
+        loop = self.compiled_loop(gating) if self.filter_settings.compiled_loop else None
+        if loop is not None:
+            with clock("filter"):
+                healthy, bound_hits = loop(belief, inputs, blocks, decisions, output, record)
+        else:
+            healthy, bound_hits = self._python_loop(
+                belief, inputs, blocks, gating, decisions, output, record, clock
+            )
+        update_t = inputs.time[np.array([s.stop - 1 for s in blocks], dtype=np.intp)]
+        pose, degraded = output.arrays()
+        estimate = Estimate(
+            scheme=self.name,
+            t=output.t,
+            pose=pose,
+            update_t=update_t if every == 1 else update_t[record.decimation.kept],
+            pose_covariance=record.pose_covariance,
+            parameters=record.parameters,
+            parameter_std=record.parameter_std,
+            nis=record.nis,
+            nis_dof=record.nis_dof,
+            compass_t=decisions.time,
+            compass_accepted=decisions.accepted,
+            compass_field_ok=decisions.field_ok,
+            degraded=degraded,
+            counts={
+                "filter_updates": int(update_t.size),
+                "navigation_steps": int(output_times.size),
+                "compass_used": int(decisions.accepted.sum()),
+                "parameter_bound_hits": int(bound_hits.sum()),
+            },
+            timing=clock.seconds,
+            flags={"covariance not finite": ~healthy},
+            run_counts={"parameter_bound_hits": bound_hits},
+        )
+        return self.finish(belief, estimate)
+
+    def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
+        """The loop below as one compiled call, if this scheme and configuration have one
+        (default: none); ``filter.compiled_loop=false`` never asks. It takes (belief, inputs,
+        blocks, decisions, output, record), leaves them as :meth:`_python_loop` would, and
+        returns the same (healthy, bound hits)."""
+        return None
+
+    def overrides_none_of(self, hooks: Sequence[tuple[type, Sequence[str]]]) -> bool:
+        """None of the (class, method names) ``hooks`` is overridden by this scheme's class:
+        what a compiled loop, which writes those methods again, checks before it stands in
+        for the Python loop."""
+        kind = type(self)
+        return all(getattr(kind, h) is getattr(owner, h) for owner, names in hooks for h in names)
+
+    def _python_loop(
+        self,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        gating: CompassGate,
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+        clock: _Clock,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Steps 1–6 of the module docstring for every interval; returns (K,) healthy (the
+        belief stayed finite) and (K,) the parameter bound hits."""
         healthy = np.ones(inputs.runs, dtype=bool)
         gauss_markov = self._gauss_markov_columns()
         bounded = self._bounded_columns()
@@ -551,33 +626,7 @@ class FilteringScheme(Scheme):
                         result.nis,
                         rows.valid.sum(axis=1),
                     )
-        update_t = inputs.time[np.array([s.stop - 1 for s in blocks], dtype=np.intp)]
-        pose, degraded = output.arrays()
-        estimate = Estimate(
-            scheme=self.name,
-            t=output.t,
-            pose=pose,
-            update_t=update_t if every == 1 else update_t[record.decimation.kept],
-            pose_covariance=record.pose_covariance,
-            parameters=record.parameters,
-            parameter_std=record.parameter_std,
-            nis=record.nis,
-            nis_dof=record.nis_dof,
-            compass_t=decisions.time,
-            compass_accepted=decisions.accepted,
-            compass_field_ok=decisions.field_ok,
-            degraded=degraded,
-            counts={
-                "filter_updates": int(update_t.size),
-                "navigation_steps": int(output_times.size),
-                "compass_used": int(decisions.accepted.sum()),
-                "parameter_bound_hits": int(bound_hits.sum()),
-            },
-            timing=clock.seconds,
-            flags={"covariance not finite": ~healthy},
-            run_counts={"parameter_bound_hits": bound_hits},
-        )
-        return self.finish(belief, estimate)
+        return healthy, bound_hits
 
     def _parameter_column(self, name: str) -> int | None:
         """State column of a sensor parameter (``name`` in a total state, ``d<name>`` in an

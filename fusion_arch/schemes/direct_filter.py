@@ -19,15 +19,22 @@ within a second; parameter random walks from the sensor grade.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
 
+from fusion_arch.filters.consistency import chi2_gate_threshold
+from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
-from fusion_arch.models.base import low_pass
+from fusion_arch.models.base import (
+    LINEARISATION_RATE_TIME_CONSTANT_S,
+    low_pass,
+    standstill_white_variance,
+)
 from fusion_arch.models.compass import CompassHeading
 from fusion_arch.models.count_phase import initial_covariance, phase_variance, with_count_phases
 from fusion_arch.models.total_state import (
@@ -39,6 +46,7 @@ from fusion_arch.models.total_state import (
     WheelSpeedReadings,
     core,
 )
+from fusion_arch.nav import parameters as P
 from fusion_arch.nav.direct_model import (
     DOMEGA,
     DV,
@@ -50,15 +58,30 @@ from fusion_arch.nav.direct_model import (
 from fusion_arch.nav.preintegration import NavInputs
 from fusion_arch.schemes.base import (
     Belief,
+    CompiledLoop,
     FilteringScheme,
     FilterSettings,
     Interval,
     IntervalMeansPlan,
     Output,
+    Record,
 )
 from fusion_arch.tuning import Tuning
 
 _PARAMETERS = TOTAL_STATE.group("parameters")
+#: the per-run interval means the compiled loop takes, in its order
+_MEANS = (
+    "encoder_left",
+    "encoder_right",
+    "gyro_rate",
+    "accel_x",
+    "accel_y",
+    "encoder_coverage",
+    "gyro_coverage",
+    "accel_coverage",
+    "encoder_sample_factor",
+)
+_AVAILABLE = ("encoder_available", "gyro_available", "accel_available")
 
 
 class DirectFilter(IntervalMeansPlan, FilteringScheme):
@@ -172,6 +195,131 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
     def output_parameters(self, belief: Belief) -> tuple[np.ndarray, np.ndarray]:
         variances = np.diagonal(belief.covariance, axis1=1, axis2=2)[:, _PARAMETERS]
         return belief.mean[:, _PARAMETERS], variances
+
+    # ------------------------------------------------------------ the compiled loop
+    def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
+        """:func:`fusion_arch.schemes.compiled.direct_filter_loop` where it reproduces the
+        Python loop (:meth:`reproduces_loop`)."""
+        return functools.partial(self._compiled_run, gating) if self.reproduces_loop() else None
+
+    def reproduces_loop(self) -> bool:
+        """The compiled loop is this scheme's: the numpy backend with the sequential update,
+        the four core models and no pose measurements, and none of the hooks the loop writes
+        again overridden."""
+        return (
+            self.filter_settings.backend.name == "numpy"
+            and self.filter_settings.sequential_update
+            and not self.pose_models
+            and [type(m) for m in self.core_models]
+            == [WheelSpeedReadings, GyroReading, AccelerometerReadings, CompassHeading]
+            and self.overrides_none_of(_COMPILED_HOOKS)
+        )
+
+    def prepare(self) -> None:
+        """Also load (or compile: ≈ 30 s once per machine, then cached) the compiled loop."""
+        super().prepare()
+        if self.filter_settings.compiled_loop and self.reproduces_loop():
+            from fusion_arch.schemes.compiled import warm_up
+
+            warm_up()
+
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
+
+        starts = loops.block_starts(blocks, inputs.steps)
+        means = belief.extra["interval_means"]
+        wheels, gyro, accelerometer, compass = self.core_models
+        probability = gating.chi2_probability
+        accepted = contiguous(decisions.accepted, np.bool_)
+        extra = belief.extra
+        (
+            belief.mean,
+            belief.covariance,
+            extra["smoothed_rate"],
+            extra["smoothed_speed"],
+            healthy,
+            hits,
+        ) = loops.direct_filter_loop(
+            loops.log_arguments(inputs),
+            starts,
+            loops.compass_arguments(inputs, decisions, starts),
+            tuple(
+                contiguous(a)
+                for a in (
+                    belief.mean,
+                    belief.covariance,
+                    extra["smoothed_rate"],
+                    extra["smoothed_speed"],
+                )
+            ),
+            float(extra["nominal_track_width_m"]),
+            np.ascontiguousarray(np.stack([means.start_time, means.duration], axis=1)),
+            np.ascontiguousarray(np.stack([means.per_run[n] for n in _MEANS]), dtype=np.float64),
+            np.ascontiguousarray(np.stack([means.per_run[n] for n in _AVAILABLE]), dtype=np.bool_),
+            np.array(
+                [
+                    self.process_noise.jerk_density,
+                    self.process_noise.angular_acceleration_density,
+                    phase_variance(self.tuning.encoder_tick_m),
+                ],
+                dtype=np.float64,
+            ),
+            contiguous(self.process_noise.parameter_random_walk),
+            np.array(
+                [
+                    wheels.encoder_speed_std**2 - wheels.encoder_white_std**2,
+                    wheels.encoder_white_std**2,
+                    standstill_white_variance(wheels.encoder_white_std),
+                ]
+            ),
+            float(gyro.gyro_noise_density),
+            float(accelerometer.accel_noise_density),
+            np.array(
+                [
+                    compass.variance,
+                    -1.0 if probability is None else chi2_gate_threshold(probability, 1),
+                    _PARAMETERS[P.PARAMETER_INDEX["b_compass"]],
+                ],
+                dtype=np.float64,
+            ),
+            loops.limit_arguments(self),
+            loops.output_arguments(output, record, accepted, len(blocks)),
+            loops.record_arguments(record),
+            LINEARISATION_RATE_TIME_CONSTANT_S,
+        )
+        decisions.accepted[...] = accepted
+        return healthy, hits
+
+
+#: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.direct_filter_loop` writes
+#: again: a scheme that overrides one of them runs the Python loop
+_COMPILED_HOOKS = (
+    (IntervalMeansPlan, ("plan",)),
+    (
+        DirectFilter,
+        ("start", "predict", "correct", "output_times", "output_parameters"),
+    ),
+    (
+        FilteringScheme,
+        (
+            "navigate",
+            "filter_rows",
+            "output_pose_covariance",
+            "_update",
+            "_gauss_markov_step",
+            "finish",
+        ),
+    ),
+)
 
 
 def predicted_interval(

@@ -14,13 +14,41 @@ reading halved, now clipped and counted in ``parameter_bound_hits``).
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Sequence
+
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
-from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext
+from fusion_arch.filters.consistency import chi2_gate_threshold
+from fusion_arch.filters.gating import CompassDecisions
+from fusion_arch.gating import CompassGate
+from fusion_arch.jit import contiguous
+from fusion_arch.models.base import LINEARISATION_RATE_TIME_CONSTANT_S, standstill_white_variance
+from fusion_arch.models.compass import CompassHeading
+from fusion_arch.models.count_phase import phase_variance
+from fusion_arch.models.error_state import (
+    ERROR_STATE,
+    ErrorStateContext,
+    VelocityDifference,
+    YawRateDifference,
+)
+from fusion_arch.nav import parameters as P
 from fusion_arch.nav.navigation import THETA
-from fusion_arch.schemes.base import Belief, Interval, Output
-from fusion_arch.schemes.indirect import CORRECTED_COLUMNS, PARAMETER_COLUMNS, IndirectScheme
+from fusion_arch.nav.preintegration import NavInputs
+from fusion_arch.schemes.base import (
+    Belief,
+    CompiledLoop,
+    FilteringScheme,
+    Interval,
+    Output,
+    Record,
+)
+from fusion_arch.schemes.indirect import (
+    CORRECTED_COLUMNS,
+    PARAMETER_COLUMNS,
+    IndirectScheme,
+)
 
 NAVIGATION_COLUMNS = ERROR_STATE.group("navigation")
 
@@ -49,3 +77,138 @@ class IndirectFeedback(IndirectScheme):
 
     def output_parameters(self, belief: Belief) -> tuple[np.ndarray, np.ndarray]:
         return belief.extra["parameters"], self.parameter_variances(belief)
+
+    # ------------------------------------------------------------ the compiled loop
+    def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
+        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` where it reproduces the
+        Python loop (:meth:`reproduces_loop`)."""
+        return functools.partial(self._compiled_run, gating) if self.reproduces_loop() else None
+
+    def reproduces_loop(self) -> bool:
+        """The compiled loop is this scheme's: the numpy backend with the sequential update,
+        the three core models and no pose measurements, and none of the hooks the loop writes
+        again overridden (the invariant EKF, a subclass, changes the transition, the rows and
+        the retraction)."""
+        return (
+            self.filter_settings.backend.name == "numpy"
+            and self.filter_settings.sequential_update
+            and not self.pose_models
+            and [type(m) for m in self.core_models]
+            == [VelocityDifference, YawRateDifference, CompassHeading]
+            and not self.propagates_error_mean
+            and self.overrides_none_of(_COMPILED_HOOKS)
+        )
+
+    def prepare(self) -> None:
+        """Also load (or compile: ≈ 30 s once per machine, then cached) the compiled loop."""
+        super().prepare()
+        if self.filter_settings.compiled_loop and self.reproduces_loop():
+            from fusion_arch.schemes.compiled import warm_up
+
+            warm_up()
+
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
+
+        starts = loops.block_starts(blocks, inputs.steps)
+        velocity, rate, compass = self.core_models
+        noise = self.transition.noise
+        probability = gating.chi2_probability
+        accepted = contiguous(decisions.accepted, np.bool_)
+        extra = belief.extra
+        (
+            belief.mean,
+            belief.covariance,
+            extra["state"],
+            extra["parameters"],
+            extra["previous_rate"],
+            healthy,
+            hits,
+            inside,
+        ) = loops.indirect_feedback_loop(
+            loops.log_arguments(inputs),
+            starts,
+            loops.compass_arguments(inputs, decisions, starts),
+            tuple(
+                contiguous(a)
+                for a in (
+                    belief.mean,
+                    belief.covariance,
+                    extra["state"],
+                    extra["parameters"],
+                    extra["previous_rate"],
+                )
+            ),
+            float(extra["nominal_track_width_m"]),
+            np.array(
+                [
+                    noise.encoder_speed_std,
+                    noise.gyro_noise_density,
+                    noise.accel_noise_density,
+                    phase_variance(self.transition.tick_length_m),
+                ],
+                dtype=np.float64,
+            ),
+            contiguous(noise.parameter_random_walk),
+            np.array(
+                [
+                    velocity.encoder_speed_std**2 - velocity.encoder_white_std**2,
+                    velocity.encoder_white_std**2,
+                    standstill_white_variance(velocity.encoder_white_std),
+                    velocity.across_variance_ratio,
+                ]
+            ),
+            np.array(
+                [
+                    rate.gyro_noise_density,
+                    rate.encoder_tick_m,
+                    rate.encoder_white_std**2,
+                    standstill_white_variance(rate.encoder_white_std),
+                ]
+            ),
+            np.array(
+                [
+                    compass.variance,
+                    -1.0 if probability is None else chi2_gate_threshold(probability, 1),
+                    P.PARAMETER_INDEX["b_compass"],
+                    ERROR_STATE.index("db_compass"),
+                ],
+                dtype=np.float64,
+            ),
+            loops.limit_arguments(self),
+            loops.output_arguments(output, record, accepted, len(blocks)),
+            loops.record_arguments(record),
+            LINEARISATION_RATE_TIME_CONSTANT_S,
+        )
+        if not inside:
+            raise ValueError("pose queries must lie inside the nav block")
+        decisions.accepted[...] = accepted
+        return healthy, hits
+
+
+#: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.indirect_feedback_loop`
+#: writes again: a scheme that overrides one of them runs the Python loop
+_COMPILED_HOOKS = (
+    (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
+    (IndirectFeedback, ("correct", "retract", "output_parameters")),
+    (
+        FilteringScheme,
+        (
+            "plan",
+            "filter_rows",
+            "output_pose_covariance",
+            "_update",
+            "_gauss_markov_step",
+            "finish",
+        ),
+    ),
+)

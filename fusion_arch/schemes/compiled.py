@@ -1,0 +1,759 @@
+"""The one filtering loop of ``indirect_feedback`` as one compiled (numba) call per log.
+
+:func:`indirect_feedback_loop` runs every filter interval of
+:meth:`fusion_arch.schemes.base.FilteringScheme._estimate` for an
+:class:`~fusion_arch.schemes.indirect_feedback.IndirectFeedback` scheme — the Gauss–Markov
+decay, ``navigate``, ``predict``, the three measurement models, the compass gate, the
+sequential update, the parameter projection, the feedback and the records — by calling the same
+compiled kernels the Python loop calls one by one (:mod:`fusion_arch.nav.compiled`:
+:func:`~fusion_arch.nav.compiled.navigate`,
+:func:`~fusion_arch.nav.compiled.error_state_transition`,
+:func:`~fusion_arch.nav.compiled.velocity_model_rows`,
+:func:`~fusion_arch.nav.compiled.rate_model_rows`,
+:func:`~fusion_arch.nav.compiled.compass_model_rows`,
+:func:`~fusion_arch.nav.compiled.smoothed_gyro_rate`; :mod:`fusion_arch.filters.compiled`:
+:func:`~fusion_arch.filters.compiled.gate_rows`,
+:func:`~fusion_arch.filters.compiled.joint_statistics`,
+:func:`~fusion_arch.filters.compiled.sequential_rows`,
+:func:`~fusion_arch.filters.compiled.finite_beliefs`). Only the glue between them is written
+again here: the block slicing, the predict P ← sym(Φ P Φᵀ + Q), x ← Φ x of the numpy backend,
+the stacking of the rows, the projection onto ``filter.parameter_bounds``, the feedback
+(p ← p + δp̂, navigation ← navigation + δ̂ with the heading wrapped, δ̂ ← 0 but for the count
+phases) and the records. The maths is that of those modules; the Python loop stays the
+reference, and both give the same Estimate to round-off
+(``tests/schemes/test_compiled_loop.py``: every record, with and without compass, dropouts,
+Gauss–Markov parameters, bound hits, decimation, K > 1).
+
+Why: at K = 1 each kernel call from Python costs 10–20 µs of argument checks and boxing, and
+the loop's glue ≈ 470 Python calls per update (``fusion_arch/bench.py``'s profile command),
+several times the arithmetic of a 19-state update; one call per log leaves the arithmetic.
+Chosen by ``filter.compiled_loop`` (default true); a scheme or configuration the loop does not
+reproduce (another backend, the joint update, pose measurements, a subclass that changes a
+hook) runs the Python loop.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from fusion_arch.filters.compiled import (
+    finite_beliefs,
+    gate_rows,
+    joint_statistics,
+    sequential_rows,
+)
+from fusion_arch.jit import compiled, contiguous
+from fusion_arch.nav.compiled import (
+    accelerometer_rows,
+    compass_model_rows,
+    direct_compass_rows,
+    direct_prediction,
+    error_state_transition,
+    gyro_rows,
+    navigate,
+    pose_advance,
+    rate_model_rows,
+    smoothed_gyro_rate,
+    velocity_model_rows,
+    wheel_speed_rows,
+)
+
+__all__ = [
+    "compass_arguments",
+    "direct_filter_loop",
+    "indirect_feedback_loop",
+    "limit_arguments",
+    "log_arguments",
+    "output_arguments",
+    "record_arguments",
+    "warm_up",
+]
+
+#: navigation errors δp, δθ, δv (the first five error states) and the ten parameter errors
+_N_NAV, _N_CORE = 5, 15
+#: the indirect rows before the compass rows: velocity along, across, yaw rate
+_INDIRECT_CORE_ROWS = 3
+#: the direct rows before the compass rows: wheels left, right, gyro, accelerometer x, y
+_DIRECT_CORE_ROWS = 5
+#: the direct state without its count phases (pose, v, ω, a, ten parameters)
+_DIRECT_CORE = 16
+
+
+@compiled
+def _wrap(angle: float) -> float:
+    """``angles.wrap_angle`` of one angle: (−π, π]."""
+    wrapped = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+@compiled
+def _append_rows(y, h, r, ok, first, y_from, h_from, r_from, ok_from) -> int:
+    """One model's (K, m) rows into the stacked rows from row ``first``; returns first + m."""
+    runs, m = y_from.shape
+    for k in range(runs):
+        for i in range(m):
+            row = first + i
+            y[k, row] = y_from[k, i]
+            r[k, row] = r_from[k, i]
+            ok[k, row] = ok_from[k, i]
+            for c in range(h.shape[2]):
+                h[k, row, c] = h_from[k, i, c]
+    return first + m
+
+
+@compiled
+def _compass_samples(m, compass, runs):
+    """(times (C,), raw headings (K, C), available (K, C), field decisions (K, C), log indices
+    (C,)) of block m's compass samples (``compass``: the log's, :func:`compass_arguments`)."""
+    offsets, index, times, headings, field_ok = compass
+    samples = index[offsets[m] : offsets[m + 1]]
+    count = samples.shape[0]
+    c_time = np.empty(count)
+    c_heading = np.empty((runs, count))
+    c_available = np.empty((runs, count), dtype=np.bool_)
+    c_field = np.empty((runs, count), dtype=np.bool_)
+    for c in range(count):
+        c_time[c] = times[samples[c]]
+        for k in range(runs):
+            value = headings[k, samples[c]]
+            c_heading[k, c] = value
+            c_available[k, c] = math.isfinite(value)
+            c_field[k, c] = field_ok[k, samples[c]]
+    return c_time, c_heading, c_available, c_field, samples
+
+
+@compiled
+def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, accepted):
+    """The compass gate on the rows after ``core_rows`` (``filters.gating.gate_compass_rows``,
+    decisions into ``accepted`` (K, C) of the log) and the numpy backend's sequential update
+    (``update_rows``: variance 1 for rows without data). Returns (x, P, rows' valid, NIS)."""
+    runs, rows = y.shape
+    count = rows - core_rows
+    if count > 0:
+        columns = np.arange(core_rows, rows)
+        accept, y, h, ok = gate_rows(y, h, r, ok, columns, P, c_field, threshold)
+        for k in range(runs):
+            for c in range(count):
+                accepted[k, samples[c]] = accept[k, c]
+    variances = np.empty((runs, rows))
+    noise = np.zeros((runs, rows, rows))
+    for k in range(runs):
+        for i in range(rows):
+            variances[k, i] = r[k, i] if ok[k, i] else 1.0
+            noise[k, i, i] = variances[k, i]
+    _, nis = joint_statistics(P, h, noise, y)
+    x, P = sequential_rows(x, P, y, h, variances)
+    return x, P, ok, nis
+
+
+@compiled
+def _project(x, nominal, limits, hits) -> None:
+    """``FilteringScheme._project_parameters`` in place: each estimate (state column plus the
+    ``nominal`` parameter, zero in a total state) clipped onto its bound, each clip counted."""
+    bound_index, bounds = limits[2], limits[3]
+    for k in range(x.shape[0]):
+        for i in range(bound_index.shape[0]):
+            index, column = bound_index[i, 0], bound_index[i, 1]
+            value = x[k, column] + nominal[k, index]
+            if value < bounds[i, 0] or value > bounds[i, 1]:
+                x[k, column] = min(max(value, bounds[i, 0]), bounds[i, 1]) - nominal[k, index]
+                hits[k] += 1
+
+
+@compiled
+def _gauss_markov(x, P, nominal, duration, limits, total_state) -> None:
+    """``FilteringScheme._gauss_markov_step`` in place: each Gauss–Markov parameter reverts to
+    its prior mean μ — in the state of a total-state filter, else in the ``nominal`` parameters
+    (the error mean decays by the same factor) — and its row and column of P scale by
+    a = e^(−Δ/T), plus q²·T/2·(1 − a²) on the diagonal."""
+    gauss_markov_index, gauss_markov = limits[0], limits[1]
+    runs, n = x.shape
+    for g in range(gauss_markov_index.shape[0]):
+        index, column = gauss_markov_index[g, 0], gauss_markov_index[g, 1]
+        q, correlation_s, prior = gauss_markov[g, 0], gauss_markov[g, 1], gauss_markov[g, 2]
+        a = math.exp(-duration / correlation_s)
+        added = q * q * correlation_s / 2.0 * -math.expm1(-2.0 * duration / correlation_s)
+        for k in range(runs):
+            if total_state:
+                x[k, column] = prior + (x[k, column] - prior) * a
+            else:
+                x[k, column] *= a
+                nominal[k, index] = prior + (nominal[k, index] - prior) * a
+            for j in range(n):
+                P[k, column, j] *= a
+            for j in range(n):
+                P[k, j, column] *= a
+            P[k, column, column] += added
+
+
+@compiled
+def _record(kept, P, parameters, first_parameter_column, ok, nis, records) -> None:
+    """``Record.record`` of an update into row ``kept`` of the records (−1: not kept): pose
+    covariance, parameters (K, 10) and their standard deviations (state columns from
+    ``first_parameter_column``), the NIS where rows were used, and the number used."""
+    if kept < 0:
+        return
+    pose_covariance, kept_parameters, parameter_std, kept_nis, dof = records
+    for k in range(P.shape[0]):
+        used = 0
+        for i in range(ok.shape[1]):
+            if ok[k, i]:
+                used += 1
+        for i in range(3):
+            for j in range(3):
+                pose_covariance[k, kept, i, j] = P[k, i, j]
+        for i in range(parameters.shape[1]):
+            column = first_parameter_column + i
+            kept_parameters[k, kept, i] = parameters[k, i]
+            parameter_std[k, kept, i] = math.sqrt(max(P[k, column, column], 0.0))
+        kept_nis[k, kept] = nis[k] if used > 0 else np.nan
+        dof[k, kept] = used
+
+
+@compiled
+def _predict(x, P, F, Q) -> None:
+    """The numpy backend's predict in place, P ← sym(F P Fᵀ + Q); x ← F x (the indirect
+    filters) — the direct filter passes its own x⁻ and keeps it."""
+    for k in range(x.shape[0]):
+        x[k] = F[k] @ x[k]
+        _covariance_predict(P, F, Q, k)
+
+
+@compiled
+def _covariance_predict(P, F, Q, k) -> None:
+    n = P.shape[1]
+    prior = F[k] @ P[k] @ F[k].T + Q[k]
+    for i in range(n):
+        for j in range(n):
+            P[k, i, j] = 0.5 * (prior[i, j] + prior[j, i])
+
+
+@compiled
+def _block(log, a, b):
+    """The block's contiguous (raw (K, J, 5), available (K, J, 3), dt, time (J,)) and its
+    length Σ Δt [s]."""
+    raw, available, dt, time = log
+    dt_b = np.ascontiguousarray(dt[a:b])
+    duration = 0.0
+    for j in range(dt_b.shape[0]):
+        duration += dt_b[j]
+    return (
+        np.ascontiguousarray(raw[:, a:b]),
+        np.ascontiguousarray(available[:, a:b]),
+        dt_b,
+        np.ascontiguousarray(time[a:b]),
+        duration,
+    )
+
+
+@compiled
+def indirect_feedback_loop(
+    log,
+    starts,
+    compass,
+    belief,
+    nominal_track,
+    transition_noise,
+    random_walk,
+    velocity_noise,
+    rate_noise,
+    compass_model,
+    limits,
+    outputs,
+    records,
+    time_constant_s,
+):
+    """Every filter interval of an ``indirect_feedback`` run (module docstring).
+
+    ``log`` (raw (K, T, 5), available (K, T, 3), dt, time (T,)) on the navigation grid;
+    ``starts`` (M + 1,) the blocks' first steps and T; ``compass`` the log's compass samples
+    (:func:`compass_arguments`); ``belief`` (mean (K, n), covariance (K, n, n), navigation state
+    (K, 5), parameters (K, 10), previous rate (K,)) at the start. The models' figures:
+    ``transition_noise`` (σ_enc [m/s], N_g, N_a, the count-phase variance [m²]),
+    ``random_walk`` (10,), ``velocity_noise`` (tick variance, white variance, standstill white
+    variance, across ratio), ``rate_noise`` (N_g, tick length [m], white variance, standstill
+    white variance), ``compass_model`` (variance [rad²], the χ² gate threshold or −1, the
+    b_compass parameter index, its error column). ``limits``, ``outputs``, ``records``:
+    :func:`limit_arguments`, :func:`output_arguments` (the output track on the navigation grid);
+    ``time_constant_s``: ``models.base.low_pass``'s.
+
+    Returns the final (mean, covariance, state, parameters, previous rate), (K,) healthy, (K,)
+    bound hits and whether every compass instant lay inside its block."""
+    x, P, nav, p, rate = belief
+    x, P, nav, p, rate = x.copy(), P.copy(), nav.copy(), p.copy(), rate.copy()
+    runs, n = x.shape
+    healthy = np.ones(runs, dtype=np.bool_)
+    hits = np.zeros(runs, dtype=np.int64)
+    pose_out, degraded_out, accepted, output_position, record_position = outputs
+    tick_variance, white_variance = velocity_noise[0], velocity_noise[1]
+    still_variance, across_ratio = velocity_noise[2], velocity_noise[3]
+    bias_index, bias_column = int(compass_model[2]), int(compass_model[3])
+    for m in range(starts.shape[0] - 1):
+        a, b = starts[m], starts[m + 1]
+        steps = b - a
+        raw_b, available_b, dt_b, time_b, duration = _block(log, a, b)
+        _gauss_markov(x, P, p, duration, limits, False)
+        # navigate
+        (
+            states,
+            speed,
+            encoder_speed,
+            encoder_rate,
+            gyro_increment,
+            accel_increment,
+            turn,
+            track,
+            heading_source,
+            speed_source,
+            ins_source,
+        ) = navigate(nav, raw_b, available_b, dt_b, p, nominal_track)
+        before = np.empty((runs, steps, 5))
+        for k in range(runs):
+            before[k, 0] = nav[k]
+            for j in range(1, steps):
+                before[k, j] = states[k, j - 1]
+        final = np.ascontiguousarray(states[:, steps - 1])
+        heading = np.ascontiguousarray(final[:, 2])
+        # predict
+        phi, q = error_state_transition(
+            before,
+            speed,
+            dt_b,
+            turn,
+            heading_source,
+            speed_source,
+            ins_source,
+            encoder_speed,
+            encoder_rate,
+            accel_increment,
+            raw_b,
+            p,
+            track,
+            transition_noise[0],
+            transition_noise[1],
+            transition_noise[2],
+            random_walk,
+            np.ascontiguousarray(raw_b[:, :, 0]),
+            np.ascontiguousarray(raw_b[:, :, 1]),
+            np.ascontiguousarray(available_b[:, :, 0]),
+            heading,
+            transition_noise[3],
+        )
+        _predict(x, P, phi, q)
+        # measure
+        v_y, v_h, v_r, v_ok = velocity_model_rows(
+            final,
+            p,
+            final,
+            p,
+            raw_b,
+            available_b,
+            dt_b,
+            nominal_track,
+            x,
+            tick_variance,
+            white_variance,
+            still_variance,
+            across_ratio,
+        )
+        w_y, w_h, w_r, w_ok = rate_model_rows(
+            p,
+            p,
+            raw_b,
+            available_b,
+            dt_b,
+            before,
+            states,
+            turn,
+            ins_source,
+            nav,
+            x,
+            rate,
+            nominal_track,
+            rate_noise[0],
+            rate_noise[1],
+            rate_noise[2],
+            rate_noise[3],
+        )
+        rate = smoothed_gyro_rate(
+            available_b, dt_b, gyro_increment, rate, math.exp(-duration / time_constant_s)
+        )
+        c_time, c_heading, c_available, c_field, samples = _compass_samples(m, compass, runs)
+        c_y, c_h, c_r, c_ok, inside = compass_model_rows(
+            heading,
+            turn,
+            heading_source,
+            encoder_rate,
+            raw_b,
+            dt_b,
+            time_b,
+            p,
+            track,
+            c_time,
+            x,
+            c_heading,
+            c_available,
+            bias_index,
+            bias_column,
+            compass_model[0],
+        )
+        if not inside:
+            return x, P, nav, p, rate, healthy, hits, False
+        rows = _INDIRECT_CORE_ROWS + samples.shape[0]
+        y, h = np.empty((runs, rows)), np.empty((runs, rows, n))
+        r, ok = np.empty((runs, rows)), np.empty((runs, rows), dtype=np.bool_)
+        first = _append_rows(y, h, r, ok, 0, v_y, v_h, v_r, v_ok)
+        first = _append_rows(y, h, r, ok, first, w_y, w_h, w_r, w_ok)
+        _append_rows(y, h, r, ok, first, c_y, c_h, c_r, c_ok)
+        # gate and update
+        x, P, ok, nis = _gate_and_update(
+            x, P, y, h, r, ok, _INDIRECT_CORE_ROWS, c_field, samples, compass_model[1], accepted
+        )
+        healthy &= finite_beliefs(x, P, 1e-12)
+        _project(x, p, limits, hits)
+        # correct: feedback and reset (the count phases keep their estimate)
+        for k in range(runs):
+            for i in range(p.shape[1]):
+                p[k, i] = p[k, i] + x[k, _N_NAV + i]
+            for i in range(_N_NAV):
+                nav[k, i] = final[k, i] + x[k, i]
+            nav[k, 2] = _wrap(nav[k, 2])
+            for i in range(_N_CORE):
+                x[k, i] = 0.0
+            for j in range(steps):
+                row = output_position[a + j]
+                if row >= 0:
+                    for i in range(3):
+                        pose_out[k, row, i] = states[k, j, i]
+                    degraded_out[k, row] = (
+                        heading_source[k, j] != 0
+                        or speed_source[k, j] != 0
+                        or ins_source[k, j] != 0
+                    )
+            row = output_position[b - 1]
+            if row >= 0:
+                for i in range(3):
+                    pose_out[k, row, i] = nav[k, i]
+        _record(record_position[m], P, p, _N_NAV, ok, nis, records)
+    return x, P, nav, p, rate, healthy, hits, True
+
+
+@compiled
+def direct_filter_loop(
+    log,
+    starts,
+    compass,
+    belief,
+    nominal_track,
+    intervals,
+    interval_means,
+    interval_available,
+    process_noise,
+    random_walk,
+    wheel_noise,
+    gyro_noise_density,
+    accel_noise_density,
+    compass_model,
+    limits,
+    outputs,
+    records,
+    time_constant_s,
+):
+    """Every filter interval of a ``direct_filter`` run (module docstring).
+
+    ``log``, ``starts``, ``compass``, ``limits``, ``outputs``, ``records`` as for
+    :func:`indirect_feedback_loop` (the output track is on the update grid: ``outputs``'
+    positions are per update); ``belief`` (mean (K, 20), covariance, smoothed yaw rate (K,),
+    smoothed speed (K,)). The interval means of ``nav.direct_model.aggregate_intervals``:
+    ``intervals`` (start time, duration) (M, 2), ``interval_means`` (9, K, M) (encoder left,
+    right, gyro rate, accel x, y, encoder, gyro, accel coverage, encoder sample factor),
+    ``interval_available`` (3, K, M) (encoders, gyro, accelerometer). ``process_noise`` (jerk,
+    angular-acceleration densities, count-phase variance [m²]), ``random_walk`` (10,),
+    ``wheel_noise`` (tick variance, white variance, standstill white variance),
+    ``compass_model`` (variance [rad²], χ² gate threshold or −1, b_compass state column).
+
+    Returns the final (mean, covariance, smoothed rate, smoothed speed), (K,) healthy and
+    (K,) bound hits."""
+    x, P, smoothed_rate, smoothed_speed = belief
+    x, P = x.copy(), P.copy()
+    smoothed_rate, smoothed_speed = smoothed_rate.copy(), smoothed_speed.copy()
+    runs, n = x.shape
+    healthy = np.ones(runs, dtype=np.bool_)
+    hits = np.zeros(runs, dtype=np.int64)
+    no_nominal = np.zeros((runs, random_walk.shape[0]))
+    pose_out, degraded_out, accepted, output_position, record_position = outputs
+    bias_column = int(compass_model[2])
+    for m in range(starts.shape[0] - 1):
+        a, b = starts[m], starts[m + 1]
+        raw_b, available_b, dt_b, _, _ = _block(log, a, b)
+        start_time, duration = intervals[m, 0], intervals[m, 1]
+        means = np.ascontiguousarray(interval_means[:, :, m])
+        have = np.ascontiguousarray(interval_available[:, :, m])
+        _gauss_markov(x, P, no_nominal, duration, limits, True)
+        # predict
+        prior, F, Q = direct_prediction(
+            x,
+            duration,
+            process_noise[0],
+            process_noise[1],
+            random_walk,
+            np.ascontiguousarray(raw_b[:, :, 0]),
+            np.ascontiguousarray(raw_b[:, :, 1]),
+            np.ascontiguousarray(available_b[:, :, 0]),
+            dt_b,
+            process_noise[2],
+        )
+        x = prior
+        for k in range(runs):
+            _covariance_predict(P, F, Q, k)
+        # measure
+        e_y, e_h, e_r, e_ok = wheel_speed_rows(
+            x,
+            nominal_track,
+            smoothed_rate,
+            smoothed_speed,
+            True,
+            np.ascontiguousarray(means[5]),
+            duration,
+            np.ascontiguousarray(means[0]),
+            np.ascontiguousarray(means[1]),
+            np.ascontiguousarray(have[0]),
+            np.ascontiguousarray(means[8]),
+            np.ascontiguousarray(raw_b[:, :, 0]),
+            np.ascontiguousarray(raw_b[:, :, 1]),
+            available_b,
+            wheel_noise[0],
+            wheel_noise[1],
+            wheel_noise[2],
+        )
+        g_y, g_h, g_r, g_ok = gyro_rows(
+            x,
+            np.ascontiguousarray(means[2]),
+            np.ascontiguousarray(means[6]),
+            duration,
+            np.ascontiguousarray(have[1]),
+            gyro_noise_density,
+        )
+        a_y, a_h, a_r, a_ok = accelerometer_rows(
+            x,
+            np.ascontiguousarray(means[3]),
+            np.ascontiguousarray(means[4]),
+            np.ascontiguousarray(means[7]),
+            duration,
+            np.ascontiguousarray(have[2]),
+            accel_noise_density,
+        )
+        c_time, c_heading, c_available, c_field, samples = _compass_samples(m, compass, runs)
+        c_y, c_h, c_r, c_ok = direct_compass_rows(
+            x, start_time, c_time, c_heading, c_available, bias_column, compass_model[0]
+        )
+        rows = _DIRECT_CORE_ROWS + samples.shape[0]
+        y, h = np.empty((runs, rows)), np.empty((runs, rows, n))
+        r, ok = np.empty((runs, rows)), np.empty((runs, rows), dtype=np.bool_)
+        first = _append_rows(y, h, r, ok, 0, e_y, e_h, e_r, e_ok)
+        first = _append_rows(y, h, r, ok, first, g_y, g_h, g_r, g_ok)
+        first = _append_rows(y, h, r, ok, first, a_y, a_h, a_r, a_ok)
+        _append_rows(y, h, r, ok, first, c_y, c_h, c_r, c_ok)
+        # gate and update
+        x, P, ok, nis = _gate_and_update(
+            x, P, y, h, r, ok, _DIRECT_CORE_ROWS, c_field, samples, compass_model[1], accepted
+        )
+        healthy &= finite_beliefs(x, P, 1e-12)
+        _project(x, no_nominal, limits, hits)
+        # correct: the pose along the arc of the posterior v, ω; F P Fᵀ through the pose rows
+        core = np.ascontiguousarray(x[:, :_DIRECT_CORE])
+        moved, f = pose_advance(core, duration)
+        keep = math.exp(-duration / time_constant_s)
+        for k in range(runs):
+            for i in range(_DIRECT_CORE):
+                x[k, i] = moved[k, i]
+            smoothed_rate[k] = keep * smoothed_rate[k] + (1.0 - keep) * moved[k, 4]
+            smoothed_speed[k] = keep * smoothed_speed[k] + (1.0 - keep) * moved[k, 3]
+            pose_rows = np.zeros((3, n))
+            for i in range(3):
+                for j in range(_DIRECT_CORE):
+                    pose_rows[i, j] = f[k, i, j]
+            changed = pose_rows @ P[k]
+            for i in range(3):
+                for j in range(n):
+                    P[k, i, j] = changed[i, j]
+            columns = P[k] @ pose_rows.T
+            for i in range(n):
+                for j in range(3):
+                    P[k, i, j] = columns[i, j]
+            row = output_position[m]
+            if row >= 0:
+                for i in range(3):
+                    pose_out[k, row, i] = x[k, i]
+                degraded_out[k, row] = not (have[0, k] and have[1, k])
+        _record(record_position[m], P, np.ascontiguousarray(x[:, 6:16]), 6, ok, nis, records)
+    return x, P, smoothed_rate, smoothed_speed, healthy, hits
+
+
+# ------------------------------------------------------------------ the loops' arguments
+def log_arguments(inputs) -> tuple[np.ndarray, ...]:
+    """(raw (K, T, 5), available (K, T, 3), dt, time (T,)) of the log's navigation grid."""
+    return (
+        inputs.raw_integrals(),
+        inputs.availability(),
+        contiguous(inputs.dt),
+        contiguous(inputs.time),
+    )
+
+
+def block_starts(blocks, steps: int) -> np.ndarray:
+    """(M + 1,) the blocks' first nav steps, then the number of steps."""
+    return np.array([s.start for s in blocks] + [steps], dtype=np.int64)
+
+
+def compass_arguments(inputs, decisions, starts: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(offsets (M + 1,), samples, times (C,), raw headings (K, C), field decisions (K, C)):
+    the log's on-grid compass samples of block m, ascending, are
+    ``samples[offsets[m]:offsets[m + 1]]`` (what ``NavInputs.compass_samples`` gives per block)."""
+    step = np.asarray(inputs.compass_step)
+    on_grid = np.flatnonzero(step >= 0).astype(np.int64)
+    block = np.searchsorted(starts, step[on_grid], side="right") - 1
+    order = np.argsort(block, kind="stable")
+    offsets = np.searchsorted(block[order], np.arange(starts.size), side="left")
+    return (
+        offsets.astype(np.int64),
+        on_grid[order],
+        contiguous(inputs.compass_time),
+        contiguous(inputs.compass_heading),
+        contiguous(decisions.field_ok, np.bool_),
+    )
+
+
+def limit_arguments(scheme) -> tuple[np.ndarray, ...]:
+    """(Gauss–Markov (parameter index, state column) (G, 2), their (q, T [s], prior mean)
+    (G, 3), bounded (parameter index, state column) (B, 2), their (low, high) (B, 2)) of a
+    filtering scheme (``_gauss_markov_columns``, ``_bounded_columns``)."""
+    gauss_markov = scheme._gauss_markov_columns()
+    bounded = scheme._bounded_columns()
+    bounds = scheme.filter_settings.parameter_bounds
+    if bounded is None:
+        bound_index, intervals = np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2))
+    else:
+        indices, columns = bounded
+        bound_index = np.ascontiguousarray(np.stack([indices, columns], axis=1), dtype=np.int64)
+        intervals = np.ascontiguousarray(
+            np.stack([bounds.lower[indices], bounds.upper[indices]], axis=1)
+        )
+    return (
+        np.array([g[:2] for g in gauss_markov], dtype=np.int64).reshape(-1, 2),
+        np.array([g[2:] for g in gauss_markov], dtype=np.float64).reshape(-1, 3),
+        bound_index,
+        intervals,
+    )
+
+
+def output_arguments(output, record, accepted: np.ndarray, updates: int) -> tuple:
+    """(pose (K, S, 3), degraded (K, S), compass accepted (K, C), output positions, record
+    positions): the arrays the loop writes and the row of each grid sample and update in
+    them (−1: not kept, ``filter.record_every``)."""
+    pose, degraded = output.arrays()
+    return (
+        pose,
+        degraded,
+        accepted,
+        _positions(output.pose, output.t.size),
+        _positions(record, updates),
+    )
+
+
+def record_arguments(record) -> tuple[np.ndarray, ...]:
+    """The per-update records the loop writes (``schemes.base.Record``)."""
+    return (
+        record.pose_covariance,
+        record.parameters,
+        record.parameter_std,
+        record.nis,
+        record.nis_dof,
+    )
+
+
+def _positions(kept, size: int) -> np.ndarray:
+    """(size,) the row of each grid index in the kept arrays of a ``DecimatedTrack`` or a
+    ``Record`` (−1: dropped); every index for a full track or record."""
+    decimation = getattr(kept, "decimation", None)
+    if decimation is None or decimation.every == 1:
+        return np.arange(size, dtype=np.int64)
+    return np.ascontiguousarray(decimation.position, dtype=np.int64)
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load (or compile) both loops once per process, outside any timed region, with the
+    argument types the schemes pass."""
+    k, t, f = 1, 2, np.zeros
+    log = (f((k, t, 5)), np.ones((k, t, 3), dtype=np.bool_), np.ones(t), np.arange(1.0, t + 1.0))
+    starts = np.array([0, t], dtype=np.int64)
+    compass = (
+        np.zeros(2, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        f(0),
+        f((k, 0)),
+        np.ones((k, 0), dtype=np.bool_),
+    )
+    limits = (
+        np.zeros((0, 2), dtype=np.int64),
+        f((0, 3)),
+        np.zeros((0, 2), dtype=np.int64),
+        f((0, 2)),
+    )
+    positions = np.arange(t, dtype=np.int64)
+    records = (f((k, 1, 3, 3)), f((k, 1, 10)), f((k, 1, 10)), f((k, 1)), f((k, 1)))
+    accepted = np.zeros((k, 0), dtype=np.bool_)
+    indirect_outputs = (
+        f((k, t, 3)),
+        np.zeros((k, t), dtype=np.bool_),
+        accepted,
+        positions,
+        positions[:1],
+    )
+    indirect_feedback_loop(
+        log,
+        starts,
+        compass,
+        (f((k, 19)), np.eye(19)[None].copy(), f((k, 5)), f((k, 10)), f(k)),
+        0.5,
+        np.array([1e-3, 1e-3, 1e-3, 1e-8]),
+        f(10),
+        np.array([1e-8, 1e-6, 1e-6, 1.0]),
+        np.array([1e-3, 1e-4, 1e-6, 1e-6]),
+        np.array([1e-4, -1.0, 9.0, 14.0]),
+        limits,
+        indirect_outputs,
+        records,
+        0.5,
+    )
+    direct_outputs = (
+        f((k, 1, 3)),
+        np.zeros((k, 1), dtype=np.bool_),
+        accepted,
+        positions[:1],
+        positions[:1],
+    )
+    direct_filter_loop(
+        log,
+        starts,
+        compass,
+        (f((k, 20)), np.eye(20)[None].copy(), f(k), f(k)),
+        0.5,
+        np.array([[0.0, 2.0]]),
+        f((9, k, 1)),
+        np.ones((3, k, 1), dtype=np.bool_),
+        np.array([1.0, 1.0, 1e-8]),
+        f(10),
+        np.array([1e-8, 1e-6, 1e-6]),
+        1e-3,
+        1e-2,
+        np.array([1e-4, -1.0, 15.0]),
+        limits,
+        direct_outputs,
+        records,
+        0.5,
+    )
