@@ -9,7 +9,7 @@ Every figure is a *ratio measured in the same run* (the machine is shared; absol
 noise). What is measured:
 
 * **K = 1** (``--scenario``, default ``waypoint_tour``): process time of ``scheme.run`` per
-  filter update, and the same for a straightforward filterpy loop of the same model size
+  filter update (the least of five runs), and the same for a straightforward filterpy loop of the same model size
   (:func:`filterpy_loop`: per update the product of the block's J per-step n×n transitions, one
   ``KalmanFilter.predict`` and one ``KalmanFilter.update`` of the scheme's mean number of rows;
   J, n and the rows come from the scheme's own run). ``ratio`` = scheme / loop.
@@ -126,12 +126,16 @@ class SchemeTiming:
         return self.cpu_s / (self.updates * self.runs)
 
 
-def time_scheme(scheme: Scheme, log: SensorLog) -> SchemeTiming:
-    """Process and wall time of one ``scheme.run(log)`` and the size of its filter problem."""
+def time_scheme(scheme: Scheme, log: SensorLog, repeats: int = 1) -> SchemeTiming:
+    """Process and wall time of ``scheme.run(log)`` (the least of ``repeats`` runs, as
+    :func:`filterpy_loop` takes the least of its repeats) and the size of its filter problem."""
     scheme.prepare()
-    cpu0, wall0 = time.process_time(), time.perf_counter()
-    estimate = scheme.run(log)
-    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    cpu, wall = math.inf, math.inf
+    for _ in range(max(1, repeats)):
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        estimate = scheme.run(log)
+        cpu = min(cpu, time.process_time() - cpu0)
+        wall = min(wall, time.perf_counter() - wall0)
     updates = int(estimate.counts.get("filter_updates", 0))
     steps = int(estimate.counts.get("navigation_steps", 0))
     state_dim = estimate.description.state_dim if estimate.description is not None else 0
@@ -276,7 +280,7 @@ def study_wall_time(runs: int = 100) -> float:
 
 # ---------------------------------------------------------------------------- report
 def _scheme_rows(
-    schemes: Sequence[str], rates: Sequence[float], scenario: str, runs: int
+    schemes: Sequence[str], rates: Sequence[float], scenario: str, runs: int, repeats: int = 1
 ) -> list[dict[str, float | str]]:
     log = simulated_log(scenario, runs)
     rows: list[dict[str, float | str]] = []
@@ -285,8 +289,8 @@ def _scheme_rows(
             scheme = make_scheme(name, rate)
             if not isinstance(scheme, FilteringScheme):
                 continue
-            timing = time_scheme(scheme, log)
-            loop_s = filterpy_loop(timing.size, timing.updates) / timing.updates
+            timing = time_scheme(scheme, log, repeats)
+            loop_s = filterpy_loop(timing.size, timing.updates, repeats=repeats) / timing.updates
             rows.append(
                 {
                     "scheme": name,
@@ -367,7 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     _check_names(parser, "scenario", [args.scenario, args.batch_scenario], scenarios)
 
     results: dict[str, object] = {}
-    results["K1"] = _scheme_rows(args.schemes, args.rates, args.scenario, 1)
+    results["K1"] = _scheme_rows(args.schemes, args.rates, args.scenario, 1, repeats=5)
     _print_table(f"K = 1 on {args.scenario} (per filter update)", results["K1"])
     if args.batch_runs > 0:
         results["batch"] = _scheme_rows(
@@ -377,6 +381,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"K = {args.batch_runs} on {args.batch_scenario} (per run and update)", results["batch"]
         )
     if args.long_log_minutes:
+        # compile (or load) the kernels once here, so that each child loads them from numba's
+        # disk cache: a child that compiles them holds LLVM's memory in its peak RSS
+        make_scheme("indirect_feedback", 10.0).prepare()
         with tempfile.TemporaryDirectory() as folder:
             results["long_log"] = [long_log(m, Path(folder)) for m in args.long_log_minutes]
         _print_table("long log, indirect_feedback at 10 Hz, K = 1", results["long_log"])

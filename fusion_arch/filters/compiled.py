@@ -94,6 +94,9 @@ def sequential_rows(
         P = P_out[k]
         finite = _all_finite(P) and _all_finite(x)
         symmetric = False
+        # hᵀP equals P h to the last bit while P is exactly symmetric (as the predict and every
+        # row's symmetrisation leave it): then it is not computed a second time
+        exact = _exactly_symmetric(P)
         for row in range(m):
             h = H[k, row]
             zero = True
@@ -113,12 +116,17 @@ def sequential_rows(
             s = r[k, row]
             for i in range(n):
                 acc_ph = 0.0
-                acc_hp = 0.0
                 for j in range(n):
                     acc_ph += P[i, j] * h[j]
-                    acc_hp += h[j] * P[j, i]
                 Ph[i] = acc_ph
-                hP[i] = acc_hp
+            if exact:
+                hP[:] = Ph
+            else:
+                for i in range(n):
+                    acc_hp = 0.0
+                    for j in range(n):
+                        acc_hp += h[j] * P[j, i]
+                    hP[i] = acc_hp
             hPh = 0.0
             for j in range(n):
                 hPh += h[j] * Ph[j]
@@ -138,7 +146,18 @@ def sequential_rows(
                 for j in range(n):
                     P[i, j] = P[i, j] - Ah[i] * gain[j] + s * gain[i] * gain[j]
             _symmetrise_in_place(P)
+            exact = True
     return x_out, P_out
+
+
+@compiled
+def _exactly_symmetric(P: np.ndarray) -> bool:
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            if P[i, j] != P[j, i]:
+                return False
+    return True
 
 
 @compiled
