@@ -14,7 +14,8 @@ Shapes (K runs, T navigation-grid samples, U filter updates, C compass samples):
   ``compass_field_ok`` (K, C) bool: the magnetometer tests alone (before any innovation gate).
 * ``degraded`` (K, T) bool: a navigation step ran without one of the streams it normally uses.
 * ``counts``: numbers of filter updates, navigation steps, compass samples used, and so on.
-* ``timing``: wall seconds spent in ``navigation``, ``filter`` and ``total``.
+* ``timing``: wall seconds spent in ``navigation``, ``filter`` and ``total`` (a compiled loop,
+  ``filter.compiled_loop``, does not split its one call: all of it is ``filter``).
 * ``flags``: reason → (K,) bool, what the scheme itself saw go wrong in a run (e.g.
   "covariance not finite"); read by the divergence rule
   (``fusion_arch.metrics.divergence``).

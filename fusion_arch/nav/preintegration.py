@@ -360,12 +360,16 @@ def _nav_grid(samples: _IntervalSamples) -> tuple[np.ndarray, np.ndarray, np.nda
     return time, dt, sample_index
 
 
-def _cumulative(samples: _IntervalSamples, rate: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """∫_{−∞}^{t} of the piecewise-constant ``rate`` (..., N) at times t (Q,) → (..., Q)."""
+def _cumulative(
+    samples: _IntervalSamples, rate: np.ndarray, t: np.ndarray, k: np.ndarray | None = None
+) -> np.ndarray:
+    """∫_{−∞}^{t} of the piecewise-constant ``rate`` (..., N) at times t (Q,) → (..., Q);
+    ``k``: ``searchsorted(samples.end, t, side="right")``, if the caller has it already."""
     lengths = samples.end - samples.start
     total = np.zeros((*rate.shape[:-1], rate.shape[-1] + 1))
     total[..., 1:] = np.cumsum(rate * lengths, axis=-1)
-    k = np.searchsorted(samples.end, t, side="right")
+    if k is None:
+        k = np.searchsorted(samples.end, t, side="right")
     inside = k < samples.end.size
     kk = np.minimum(k, samples.end.size - 1)
     partial = np.where(inside, np.clip(t - samples.start[kk], 0.0, None), 0.0)
@@ -377,9 +381,15 @@ def _integrate(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Raw integrals (K, J, d) over (t_start, t_end] and availability (K, J)."""
     values = np.moveaxis(samples.values, -1, 0)  # (d, K, N)
-    integral = _cumulative(samples, values, t_end) - _cumulative(samples, values, t_start)
+    k_end = np.searchsorted(samples.end, t_end, side="right")
+    k_start = np.searchsorted(samples.end, t_start, side="right")
+    integral = _cumulative(samples, values, t_end, k_end) - _cumulative(
+        samples, values, t_start, k_start
+    )
     ones = np.ones(samples.end.size)
-    covered = _cumulative(samples, ones, t_end) - _cumulative(samples, ones, t_start)
+    covered = _cumulative(samples, ones, t_end, k_end) - _cumulative(
+        samples, ones, t_start, k_start
+    )
     full = covered >= (t_end - t_start) - TIME_TOLERANCE_S
     first = np.searchsorted(samples.end, t_start + TIME_TOLERANCE_S, side="right")
     stop = np.maximum(np.searchsorted(samples.start, t_end - TIME_TOLERANCE_S, side="left"), first)

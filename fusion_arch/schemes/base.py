@@ -36,6 +36,11 @@ in one vectorised pass); then, per filter interval (a block of navigation steps,
 6. ``correct`` — what the estimate does to the navigation and the output (feedback, feed-forward,
    pose advance); the record of the update follows.
 
+A scheme may also offer the whole loop as one compiled call (:meth:`FilteringScheme.compiled_loop`,
+``filter.compiled_loop``; :mod:`fusion_arch.schemes.compiled`: ``indirect_feedback`` and
+``direct_filter``), made of the same kernels and used only where none of the hooks it writes again
+is overridden; the Python loop (:meth:`FilteringScheme._python_loop`) is its reference.
+
 A scheme declares its kind, its state layout (named slices), the streams it uses and its
 measurement models (:meth:`Scheme.description`); the cost model, the report and the contract
 tests read that, and nothing is keyed by a scheme's name.
