@@ -56,6 +56,7 @@ from fusion_arch.nav.compiled import (
     navigate,
     pose_advance,
     rate_model_rows,
+    se2_retract,
     smoothed_gyro_rate,
     velocity_model_rows,
     wheel_speed_rows,
@@ -190,10 +191,11 @@ def _gauss_markov(x, P, nominal, duration, limits, total_state) -> None:
 
 
 @compiled
-def _record(kept, P, parameters, first_parameter_column, ok, nis, records) -> None:
-    """``Record.record`` of an update into row ``kept`` of the records (−1: not kept): pose
-    covariance, parameters (K, 10) and their standard deviations (state columns from
-    ``first_parameter_column``), the NIS where rows were used, and the number used."""
+def _record(kept, pose, P, parameters, first_parameter_column, ok, nis, records) -> None:
+    """``Record.record`` of an update into row ``kept`` of the records (−1: not kept): the
+    pose covariance ``pose`` (K, 3, 3), parameters (K, 10) and their standard deviations (state
+    columns of P from ``first_parameter_column``), the NIS where rows were used, and the number
+    used."""
     if kept < 0:
         return
     pose_covariance, kept_parameters, parameter_std, kept_nis, dof = records
@@ -204,13 +206,65 @@ def _record(kept, P, parameters, first_parameter_column, ok, nis, records) -> No
                 used += 1
         for i in range(3):
             for j in range(3):
-                pose_covariance[k, kept, i, j] = P[k, i, j]
+                pose_covariance[k, kept, i, j] = pose[k, i, j]
         for i in range(parameters.shape[1]):
             column = first_parameter_column + i
             kept_parameters[k, kept, i] = parameters[k, i]
             parameter_std[k, kept, i] = math.sqrt(max(P[k, column, column], 0.0))
         kept_nis[k, kept] = nis[k] if used > 0 else np.nan
         dof[k, kept] = used
+
+
+@compiled
+def _transform_column(state, n):
+    """(K, n) c of T(ŝ) = I + c e_θᵀ (``schemes.invariant_ekf.transform_column``)."""
+    c = np.zeros((state.shape[0], n))
+    for k in range(state.shape[0]):
+        c[k, 0], c[k, 1] = state[k, 1], -state[k, 0]
+        c[k, 3], c[k, 4] = state[k, 4], -state[k, 3]
+    return c
+
+
+@compiled
+def _right_inverse_row(row, c) -> None:
+    """A row of M ← M T⁻¹ in place: column θ less M c (``transform_right_inverse``)."""
+    total = 0.0
+    for i in range(row.shape[0]):
+        total += row[i] * c[i]
+    row[2] -= total
+
+
+@compiled
+def _invariant_transition(phi, q, c_end, c_start) -> None:
+    """Φ ← T_f Φ T_s⁻¹ and Q ← T_f Q T_fᵀ in place (``InvariantEKF.error_transition``: T M
+    adds c ⊗ row θ of M; M T⁻¹ subtracts M c from column θ; M Tᵀ adds column θ of M ⊗ c)."""
+    runs, n = c_end.shape
+    for k in range(runs):
+        for matrix in (phi, q):
+            for i in range(n):
+                if c_end[k, i] != 0.0:
+                    for j in range(n):
+                        matrix[k, i, j] += c_end[k, i] * matrix[k, 2, j]
+        for i in range(n):
+            _right_inverse_row(phi[k, i], c_start[k])
+            for j in range(n):
+                q[k, i, j] += q[k, i, 2] * c_end[k, j]
+
+
+@compiled
+def _additive_pose_covariance(P, c):
+    """(K, 3, 3) the pose block of T⁻¹ P T⁻ᵀ (``InvariantEKF.output_pose_covariance``)."""
+    runs, n = c.shape
+    out = np.empty((runs, 3, 3))
+    rows = np.empty((3, n))
+    for k in range(runs):
+        for i in range(3):
+            for j in range(n):
+                rows[i, j] = P[k, i, j] - c[k, i] * P[k, 2, j]
+        for i in range(3):
+            for j in range(3):
+                out[k, i, j] = rows[i, j] - rows[i, 2] * c[k, j]
+    return out
 
 
 @compiled
@@ -265,8 +319,12 @@ def indirect_feedback_loop(
     outputs,
     records,
     time_constant_s,
+    invariant,
 ):
-    """Every filter interval of an ``indirect_feedback`` run (module docstring).
+    """Every filter interval of an ``indirect_feedback`` run (module docstring), or of an
+    ``invariant_ekf`` one where ``invariant``: the right-invariant coordinates ζ = T δ with
+    T = I + c e_θᵀ (``schemes.invariant_ekf``: Φ_ζ = T_f Φ T_s⁻¹, Q_ζ = T_f Q T_fᵀ,
+    H_ζ = H T_f⁻¹, the SE(2) retraction, the additive pose covariance T⁻¹ P T⁻ᵀ recorded).
 
     ``log`` (raw (K, T, 5), available (K, T, 3), dt, time (T,)) on the navigation grid;
     ``starts`` (M + 1,) the blocks' first steps and T; ``compass`` the log's compass samples
@@ -342,6 +400,9 @@ def indirect_feedback_loop(
             heading,
             transition_noise[3],
         )
+        if invariant:
+            c_end = _transform_column(final, n)
+            _invariant_transition(phi, q, c_end, _transform_column(nav, n))
         _predict(x, P, phi, q)
         # measure
         v_y, v_h, v_r, v_ok = velocity_model_rows(
@@ -408,6 +469,10 @@ def indirect_feedback_loop(
         first = _append_rows(y, h, r, ok, 0, v_y, v_h, v_r, v_ok)
         first = _append_rows(y, h, r, ok, first, w_y, w_h, w_r, w_ok)
         _append_rows(y, h, r, ok, first, c_y, c_h, c_r, c_ok)
+        if invariant:
+            for k in range(runs):
+                for i in range(rows):
+                    _right_inverse_row(h[k, i], c_end[k])
         # gate and update
         x, P, ok, nis = _gate_and_update(
             x, P, y, h, r, ok, _INDIRECT_CORE_ROWS, c_field, samples, compass_model[1], accepted
@@ -415,12 +480,15 @@ def indirect_feedback_loop(
         healthy &= finite_beliefs(x, P, 1e-12)
         _project(x, p, limits, hits)
         # correct: feedback and reset (the count phases keep their estimate)
+        if invariant:
+            nav = se2_retract(final, x)
         for k in range(runs):
             for i in range(p.shape[1]):
                 p[k, i] = p[k, i] + x[k, _N_NAV + i]
-            for i in range(_N_NAV):
-                nav[k, i] = final[k, i] + x[k, i]
-            nav[k, 2] = _wrap(nav[k, 2])
+            if not invariant:
+                for i in range(_N_NAV):
+                    nav[k, i] = final[k, i] + x[k, i]
+                nav[k, 2] = _wrap(nav[k, 2])
             for i in range(_N_CORE):
                 x[k, i] = 0.0
             for j in range(steps):
@@ -437,7 +505,11 @@ def indirect_feedback_loop(
             if row >= 0:
                 for i in range(3):
                     pose_out[k, row, i] = nav[k, i]
-        _record(record_position[m], P, p, _N_NAV, ok, nis, records)
+        if invariant:
+            pose_covariance = _additive_pose_covariance(P, _transform_column(nav, n))
+        else:
+            pose_covariance = np.ascontiguousarray(P[:, :3, :3])
+        _record(record_position[m], pose_covariance, P, p, _N_NAV, ok, nis, records)
     return x, P, nav, p, rate, healthy, hits, True
 
 
@@ -589,7 +661,9 @@ def direct_filter_loop(
                 for i in range(3):
                     pose_out[k, row, i] = x[k, i]
                 degraded_out[k, row] = not (have[0, k] and have[1, k])
-        _record(record_position[m], P, np.ascontiguousarray(x[:, 6:16]), 6, ok, nis, records)
+        pose_covariance = np.ascontiguousarray(P[:, :3, :3])
+        parameters = np.ascontiguousarray(x[:, 6:16])
+        _record(record_position[m], pose_covariance, P, parameters, 6, ok, nis, records)
     return x, P, smoothed_rate, smoothed_speed, healthy, hits
 
 
@@ -685,9 +759,10 @@ def _positions(kept, size: int) -> np.ndarray:
 
 
 @functools.cache
-def warm_up() -> None:
-    """Load (or compile) both loops once per process, outside any timed region, with the
-    argument types the schemes pass."""
+def warm_up(loop: str) -> None:
+    """Load (or compile: ≈ 30 s each on the 2-core machine, then cached on disk) the loop
+    ``"indirect"`` (:func:`indirect_feedback_loop`) or ``"direct"`` (:func:`direct_filter_loop`)
+    once per process, outside any timed region, with the argument types the schemes pass."""
     k, t, f = 1, 2, np.zeros
     log = (f((k, t, 5)), np.ones((k, t, 3), dtype=np.bool_), np.ones(t), np.arange(1.0, t + 1.0))
     starts = np.array([0, t], dtype=np.int64)
@@ -707,53 +782,58 @@ def warm_up() -> None:
     positions = np.arange(t, dtype=np.int64)
     records = (f((k, 1, 3, 3)), f((k, 1, 10)), f((k, 1, 10)), f((k, 1)), f((k, 1)))
     accepted = np.zeros((k, 0), dtype=np.bool_)
-    indirect_outputs = (
-        f((k, t, 3)),
-        np.zeros((k, t), dtype=np.bool_),
-        accepted,
-        positions,
-        positions[:1],
-    )
-    indirect_feedback_loop(
-        log,
-        starts,
-        compass,
-        (f((k, 19)), np.eye(19)[None].copy(), f((k, 5)), f((k, 10)), f(k)),
-        0.5,
-        np.array([1e-3, 1e-3, 1e-3, 1e-8]),
-        f(10),
-        np.array([1e-8, 1e-6, 1e-6, 1.0]),
-        np.array([1e-3, 1e-4, 1e-6, 1e-6]),
-        np.array([1e-4, -1.0, 9.0, 14.0]),
-        limits,
-        indirect_outputs,
-        records,
-        0.5,
-    )
-    direct_outputs = (
-        f((k, 1, 3)),
-        np.zeros((k, 1), dtype=np.bool_),
-        accepted,
-        positions[:1],
-        positions[:1],
-    )
-    direct_filter_loop(
-        log,
-        starts,
-        compass,
-        (f((k, 20)), np.eye(20)[None].copy(), f(k), f(k)),
-        0.5,
-        np.array([[0.0, 2.0]]),
-        f((9, k, 1)),
-        np.ones((3, k, 1), dtype=np.bool_),
-        np.array([1.0, 1.0, 1e-8]),
-        f(10),
-        np.array([1e-8, 1e-6, 1e-6]),
-        1e-3,
-        1e-2,
-        np.array([1e-4, -1.0, 15.0]),
-        limits,
-        direct_outputs,
-        records,
-        0.5,
-    )
+    if loop == "indirect":
+        outputs = (
+            f((k, t, 3)),
+            np.zeros((k, t), dtype=np.bool_),
+            accepted,
+            positions,
+            positions[:1],
+        )
+        indirect_feedback_loop(
+            log,
+            starts,
+            compass,
+            (f((k, 19)), np.eye(19)[None].copy(), f((k, 5)), f((k, 10)), f(k)),
+            0.5,
+            np.array([1e-3, 1e-3, 1e-3, 1e-8]),
+            f(10),
+            np.array([1e-8, 1e-6, 1e-6, 1.0]),
+            np.array([1e-3, 1e-4, 1e-6, 1e-6]),
+            np.array([1e-4, -1.0, 9.0, 14.0]),
+            limits,
+            outputs,
+            records,
+            0.5,
+            False,
+        )
+    elif loop == "direct":
+        outputs = (
+            f((k, 1, 3)),
+            np.zeros((k, 1), dtype=np.bool_),
+            accepted,
+            positions[:1],
+            positions[:1],
+        )
+        direct_filter_loop(
+            log,
+            starts,
+            compass,
+            (f((k, 20)), np.eye(20)[None].copy(), f(k), f(k)),
+            0.5,
+            np.array([[0.0, 2.0]]),
+            f((9, k, 1)),
+            np.ones((3, k, 1), dtype=np.bool_),
+            np.array([1.0, 1.0, 1e-8]),
+            f(10),
+            np.array([1e-8, 1e-6, 1e-6]),
+            1e-3,
+            1e-2,
+            np.array([1e-4, -1.0, 15.0]),
+            limits,
+            outputs,
+            records,
+            0.5,
+        )
+    else:
+        raise ValueError(f"unknown compiled loop {loop!r}; allowed: indirect, direct")

@@ -216,12 +216,13 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
         )
 
     def prepare(self) -> None:
-        """Also load (or compile: ≈ 30 s once per machine, then cached) the compiled loop."""
+        """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
+        loop."""
         super().prepare()
         if self.filter_settings.compiled_loop and self.reproduces_loop():
             from fusion_arch.schemes.compiled import warm_up
 
-            warm_up()
+            warm_up("direct")
 
     def _compiled_run(
         self,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -55,6 +56,9 @@ NAVIGATION_COLUMNS = ERROR_STATE.group("navigation")
 
 class IndirectFeedback(IndirectScheme):
     """Error-state KF with feedback of pose and parameter corrections and error reset."""
+
+    #: the compiled loop works in the right-invariant coordinates (``invariant_ekf``)
+    invariant_loop: ClassVar[bool] = False
 
     def correct(
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
@@ -96,16 +100,17 @@ class IndirectFeedback(IndirectScheme):
             and [type(m) for m in self.core_models]
             == [VelocityDifference, YawRateDifference, CompassHeading]
             and not self.propagates_error_mean
-            and self.overrides_none_of(_COMPILED_HOOKS)
+            and self.overrides_none_of(self.compiled_loop_hooks)
         )
 
     def prepare(self) -> None:
-        """Also load (or compile: ≈ 30 s once per machine, then cached) the compiled loop."""
+        """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
+        loop."""
         super().prepare()
         if self.filter_settings.compiled_loop and self.reproduces_loop():
             from fusion_arch.schemes.compiled import warm_up
 
-            warm_up()
+            warm_up("indirect")
 
     def _compiled_run(
         self,
@@ -188,6 +193,7 @@ class IndirectFeedback(IndirectScheme):
             loops.output_arguments(output, record, accepted, len(blocks)),
             loops.record_arguments(record),
             LINEARISATION_RATE_TIME_CONSTANT_S,
+            self.invariant_loop,
         )
         if not inside:
             raise ValueError("pose queries must lie inside the nav block")
@@ -197,7 +203,7 @@ class IndirectFeedback(IndirectScheme):
 
 #: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.indirect_feedback_loop`
 #: writes again: a scheme that overrides one of them runs the Python loop
-_COMPILED_HOOKS = (
+IndirectFeedback.compiled_loop_hooks = (
     (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
     (IndirectFeedback, ("correct", "retract", "output_parameters")),
     (

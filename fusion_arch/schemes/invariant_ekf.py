@@ -40,7 +40,8 @@ from fusion_arch.models.error_state import ERROR_STATE, ErrorStateContext
 from fusion_arch.nav.arc import rotate
 from fusion_arch.nav.navigation import THETA, VX, VY, NavTrajectory, X, Y
 from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, Interval, Output
+from fusion_arch.schemes.base import Belief, FilteringScheme, Interval, Output
+from fusion_arch.schemes.indirect import IndirectScheme
 from fusion_arch.schemes.indirect_feedback import IndirectFeedback
 
 _N = ERROR_STATE.size
@@ -113,6 +114,8 @@ def retract(state: np.ndarray, zeta: np.ndarray, compiled: bool = True) -> np.nd
 class InvariantEKF(IndirectFeedback):
     """Right-invariant error-state EKF on SE(2) with feedback and exponential retraction."""
 
+    invariant_loop = True
+
     def start(self, log: SensorLog, inputs: NavInputs) -> Belief:
         """The additive initial covariance in invariant coordinates, T P₀ Tᵀ."""
         belief = super().start(log, inputs)
@@ -158,3 +161,22 @@ class InvariantEKF(IndirectFeedback):
         # with T⁻ᵀ = I − e_θ cᵀ: subtract (column θ) ⊗ c
         rows = p[:, pose, :] - c[:, pose, None] * p[:, None, THETA, :]
         return rows[:, :, pose] - rows[:, :, THETA, None] * c[:, None, pose]
+
+
+#: the hooks the compiled loop (``invariant_loop``) writes again for this scheme
+InvariantEKF.compiled_loop_hooks = (
+    (IndirectScheme, ("navigate", "predict", "output_times")),
+    (
+        InvariantEKF,
+        (
+            "start",
+            "error_transition",
+            "filter_rows",
+            "retract",
+            "correct",
+            "output_pose_covariance",
+        ),
+    ),
+    (IndirectFeedback, ("output_parameters",)),
+    (FilteringScheme, ("plan", "_update", "_gauss_markov_step", "finish")),
+)

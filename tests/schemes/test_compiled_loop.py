@@ -47,7 +47,7 @@ def _scheme(
 
 
 #: the schemes with a compiled loop
-COMPILED = ("indirect_feedback", "direct_filter")
+COMPILED = ("indirect_feedback", "direct_filter", "invariant_ekf")
 
 
 def _assert_same_estimate(log, name: str, **options) -> None:
