@@ -18,7 +18,7 @@ Rules (also in the README's table of bad inputs):
 * ``filter.rate_hz``: a finite number of hertz from :data:`MIN_FILTER_RATE_HZ` to the navigation
   (encoder, else gyro) rate; for simulated sensors also a whole fraction of it (100 Hz sensors
   allow 1, 2, 4, 5, 10, 20, 25, 50, 100). ``filter.backend``: ``numpy`` or ``filterpy``;
-  ``filter.sequential_update``: a boolean.
+  ``filter.sequential_update``, ``filter.compiled_loop``: booleans.
 * ``output.trajectories``: null or ``tum`` (a log without truth or a reference gets its estimates alone);
   ``output.overwrite``: a boolean; ``output.dir`` / ``output.log`` / ``output.tuning``: null or a path.
 * ``job.threads``: null (from the launcher's CPUs per job) or a whole number ≥ 1;
@@ -133,9 +133,10 @@ def _check_filter_keys(cfg: DictConfig) -> None:
             f" {MIN_FILTER_RATE_HZ:g} Hz up to the sensor rate"
         )
     one_of("filter.backend", _select(cfg, "filter.backend"), BACKENDS)
-    sequential = _select(cfg, "filter.sequential_update")
-    if sequential is not None:
-        boolean("filter.sequential_update", sequential)
+    for key in ("filter.sequential_update", "filter.compiled_loop"):
+        value = _select(cfg, key)
+        if value is not None:
+            boolean(key, value)
 
 
 def _check_output(cfg: DictConfig) -> None:
