@@ -12,7 +12,9 @@ one conversion of the callers' arrays into the layout the kernels take.
 Numba's disk cache is keyed on the kernel module's own source: module-level constants a kernel
 reads from *other* modules (the parameter indices of :mod:`fusion_arch.nav.parameters`, the
 source codes of :mod:`fusion_arch.nav.navigation`, ``nav.arc.SERIES_LIMIT``) are frozen into the
-cached machine code. After editing one of those, delete the ``__pycache__/*.nbi``/``*.nbc`` files
+cached machine code, and so are the kernels a kernel calls from another module (the compiled
+loops of :mod:`fusion_arch.schemes.compiled`). After editing one of those, delete the
+``__pycache__/*.nbi``/``*.nbc`` files
 (or point ``NUMBA_CACHE_DIR`` at a fresh folder); a fresh clone has no cache.
 """
 

@@ -1,35 +1,39 @@
-"""The one filtering loop of ``indirect_feedback`` as one compiled (numba) call per log.
+"""The one filtering loop as one compiled (numba) call per log, for the schemes that have one.
 
-:func:`indirect_feedback_loop` runs every filter interval of
-:meth:`fusion_arch.schemes.base.FilteringScheme._estimate` for an
-:class:`~fusion_arch.schemes.indirect_feedback.IndirectFeedback` scheme — the Gauss–Markov
-decay, ``navigate``, ``predict``, the three measurement models, the compass gate, the
-sequential update, the parameter projection, the feedback and the records — by calling the same
-compiled kernels the Python loop calls one by one (:mod:`fusion_arch.nav.compiled`:
-:func:`~fusion_arch.nav.compiled.navigate`,
-:func:`~fusion_arch.nav.compiled.error_state_transition`,
-:func:`~fusion_arch.nav.compiled.velocity_model_rows`,
-:func:`~fusion_arch.nav.compiled.rate_model_rows`,
-:func:`~fusion_arch.nav.compiled.compass_model_rows`,
-:func:`~fusion_arch.nav.compiled.smoothed_gyro_rate`; :mod:`fusion_arch.filters.compiled`:
-:func:`~fusion_arch.filters.compiled.gate_rows`,
-:func:`~fusion_arch.filters.compiled.joint_statistics`,
-:func:`~fusion_arch.filters.compiled.sequential_rows`,
-:func:`~fusion_arch.filters.compiled.finite_beliefs`). Only the glue between them is written
-again here: the block slicing, the predict P ← sym(Φ P Φᵀ + Q), x ← Φ x of the numpy backend,
-the stacking of the rows, the projection onto ``filter.parameter_bounds``, the feedback
-(p ← p + δp̂, navigation ← navigation + δ̂ with the heading wrapped, δ̂ ← 0 but for the count
-phases) and the records. The maths is that of those modules; the Python loop stays the
-reference, and both give the same Estimate to round-off
-(``tests/schemes/test_compiled_loop.py``: every record, with and without compass, dropouts,
-Gauss–Markov parameters, bound hits, decimation, K > 1).
+:func:`indirect_feedback_loop` (``indirect_feedback``, and ``invariant_ekf`` with ``invariant``)
+and :func:`direct_filter_loop` (``direct_filter``) run every filter interval of
+:meth:`fusion_arch.schemes.base.FilteringScheme._estimate` — the Gauss–Markov decay,
+``navigate``, ``predict``, the measurement models, the compass gate, the sequential update, the
+parameter projection, the correction and the records — by calling the compiled kernels the
+Python loop calls one by one (:mod:`fusion_arch.nav.compiled`: ``navigate``,
+``error_state_transition``, ``velocity_model_rows``, ``rate_model_rows``,
+``compass_model_rows``, ``smoothed_gyro_rate``, ``direct_prediction``, ``wheel_speed_rows``,
+``gyro_rows``, ``accelerometer_rows``, ``direct_compass_rows``, ``pose_advance``,
+``se2_retract``; :mod:`fusion_arch.filters.compiled`: ``gate_rows``, ``joint_statistics``,
+``sequential_rows``, ``finite_beliefs``). Only the glue between them is written again here: the
+block slicing, the numpy backend's predict P ← sym(Φ P Φᵀ + Q) (x ← Φ x for the error state;
+the direct model's own x⁻), the stacking of the rows, the projection onto
+``filter.parameter_bounds``, the correction (feedback p ← p + δp̂, navigation ← navigation + δ̂
+or exp(ζ̂) X̂, δ̂ ← 0 but for the count phases; or the direct filter's pose advance with
+F P Fᵀ through its pose rows and the low-passed linearisation rate and speed) and the records.
+The maths is that of those modules; the Python loop stays the reference, and both give the same
+Estimate to round-off (``tests/schemes/test_compiled_loop.py``: every record, with and without
+compass, dropouts, Gauss–Markov parameters, bound hits, decimation, K > 1).
 
 Why: at K = 1 each kernel call from Python costs 10–20 µs of argument checks and boxing, and
 the loop's glue ≈ 470 Python calls per update (``fusion_arch/bench.py``'s profile command),
-several times the arithmetic of a 19-state update; one call per log leaves the arithmetic.
-Chosen by ``filter.compiled_loop`` (default true); a scheme or configuration the loop does not
-reproduce (another backend, the joint update, pose measurements, a subclass that changes a
-hook) runs the Python loop.
+several times the arithmetic of a 19-state update; one call per log leaves the arithmetic
+(K = 1 ``waypoint_tour`` at 10 Hz: 0.07–0.09× the Python loop's time, README Performance).
+Chosen by ``filter.compiled_loop`` (default true) through
+:meth:`~fusion_arch.schemes.base.FilteringScheme.compiled_loop`; a scheme or configuration the
+loop does not reproduce (another backend, the joint update, pose measurements, a subclass that
+overrides a hook the loop writes again) runs the Python loop.
+
+Compiling a loop takes ≈ 30 s once per machine (:func:`warm_up`, called by the scheme's
+``prepare``); the machine code is cached on disk (:func:`fusion_arch.jit.compiled`). Numba keys
+that cache on this module's own source: after editing a kernel the loops call (in
+``nav/compiled.py`` or ``filters/compiled.py``), delete this folder's ``__pycache__/*.nbi`` /
+``*.nbc`` files too, or the loops keep the old kernel.
 """
 
 from __future__ import annotations
