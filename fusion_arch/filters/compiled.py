@@ -89,6 +89,7 @@ def sequential_rows(
     hP = np.empty(n)
     gain = np.empty(n)
     Ah = np.empty(n)
+    nonzero = np.empty(n, dtype=np.int64)
     for k in range(runs):
         x = x_out[k]
         P = P_out[k]
@@ -99,11 +100,15 @@ def sequential_rows(
         exact = _exactly_symmetric(P)
         for row in range(m):
             h = H[k, row]
-            zero = True
+            # the row's non-zero entries: every sum over h below skips the zero ones, whose
+            # terms are exact zeros on a finite prior (all entries otherwise, so that a
+            # non-finite P or x propagates as in the dense sums)
+            count = 0
             for j in range(n):
-                if h[j] != 0.0:
-                    zero = False
-                    break
+                if h[j] != 0.0 or not finite:
+                    nonzero[count] = j
+                    count += 1
+            zero = count == 0
             if zero and r[k, row] != 0.0 and np.isfinite(y[k, row]) and finite:
                 if not symmetric:
                     _symmetrise_in_place(P)
@@ -111,12 +116,14 @@ def sequential_rows(
                 continue
             symmetric = True
             y_k = y[k, row]
-            for j in range(n):
+            for e in range(count):
+                j = nonzero[e]
                 y_k -= h[j] * (x[j] - x_prior[k, j])
             s = r[k, row]
             for i in range(n):
                 acc_ph = 0.0
-                for j in range(n):
+                for e in range(count):
+                    j = nonzero[e]
                     acc_ph += P[i, j] * h[j]
                 Ph[i] = acc_ph
             if exact:
@@ -124,11 +131,13 @@ def sequential_rows(
             else:
                 for i in range(n):
                     acc_hp = 0.0
-                    for j in range(n):
+                    for e in range(count):
+                        j = nonzero[e]
                         acc_hp += h[j] * P[j, i]
                     hP[i] = acc_hp
             hPh = 0.0
-            for j in range(n):
+            for e in range(count):
+                j = nonzero[e]
                 hPh += h[j] * Ph[j]
             denominator = hPh + s
             for i in range(n):
@@ -139,7 +148,8 @@ def sequential_rows(
                     P[i, j] -= gain[i] * hP[j]
             for i in range(n):
                 acc = 0.0
-                for j in range(n):
+                for e in range(count):
+                    j = nonzero[e]
                     acc += P[i, j] * h[j]
                 Ah[i] = acc
             for i in range(n):

@@ -290,6 +290,60 @@ def _covariance_predict(P, F, Q, k) -> None:
 
 
 @compiled
+def _sparse_covariance_predict(P, F, Q, k) -> None:
+    """P[k] ← sym(F P Fᵀ + Q) of run k through F's rows that differ from the identity's, each
+    a sum over that row's non-zero entries: G = F P changes only those rows of P, and G Fᵀ only
+    those columns of G. For the direct model's F (the identity but for v += a Δ and the count
+    phases' few entries) that is a few hundred multiply-adds instead of two dense 20×20
+    products; equal to them to round-off (``tests/schemes/test_compiled_loop.py``)."""
+    n = P.shape[1]
+    f = F[k]
+    rows = np.empty(n, dtype=np.int64)
+    starts = np.zeros(n + 1, dtype=np.int64)
+    columns = np.empty(n * n, dtype=np.int64)
+    values = np.empty(n * n)
+    count, used = 0, 0
+    for i in range(n):
+        unit = True
+        for c in range(n):
+            if f[i, c] != (1.0 if c == i else 0.0):
+                unit = False
+                break
+        if unit:
+            continue
+        for c in range(n):
+            if f[i, c] != 0.0:
+                columns[used] = c
+                values[used] = f[i, c]
+                used += 1
+        rows[count] = i
+        count += 1
+        starts[count] = used
+    p = P[k]
+    g = p.copy()
+    for r in range(count):
+        i = rows[r]
+        g[i, :] = 0.0
+        for e in range(starts[r], starts[r + 1]):
+            value, source = values[e], columns[e]
+            for j in range(n):
+                g[i, j] += value * p[source, j]
+    out = g.copy()
+    for i in range(n):
+        for r in range(count):
+            total = 0.0
+            for e in range(starts[r], starts[r + 1]):
+                total += g[i, columns[e]] * values[e]
+            out[i, rows[r]] = total
+    q = Q[k]
+    for i in range(n):
+        for j in range(i, n):
+            value = 0.5 * ((out[i, j] + q[i, j]) + (out[j, i] + q[j, i]))
+            p[i, j] = value
+            p[j, i] = value
+
+
+@compiled
 def _block(log, a, b):
     """The block's contiguous (raw (K, J, 5), available (K, J, 3), dt, time (J,)) and its
     length Σ Δt [s]."""
@@ -584,7 +638,7 @@ def direct_filter_loop(
         )
         x = prior
         for k in range(runs):
-            _covariance_predict(P, F, Q, k)
+            _sparse_covariance_predict(P, F, Q, k)
         # measure
         e_y, e_h, e_r, e_ok = wheel_speed_rows(
             x,
