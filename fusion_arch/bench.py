@@ -9,10 +9,11 @@ Every figure is a *ratio measured in the same run* (the machine is shared; absol
 noise). What is measured:
 
 * **K = 1** (``--scenario``, default ``waypoint_tour``): process time of ``scheme.run`` per
-  filter update (the least of five runs), and the same for a straightforward filterpy loop of the same model size
-  (:func:`filterpy_loop`: per update the product of the block's J per-step n×n transitions, one
-  ``KalmanFilter.predict`` and one ``KalmanFilter.update`` of the scheme's mean number of rows;
-  J, n and the rows come from the scheme's own run). ``ratio`` = scheme / loop.
+  filter update (the least of five runs), and the same for a straightforward filterpy loop of
+  the same model size (:func:`filterpy_loop`: per update the product of the block's J per-step
+  n×n transitions, one ``KalmanFilter.predict`` and one ``KalmanFilter.update`` of the scheme's
+  mean number of rows; J, n and the rows come from the scheme's own run). ``ratio`` = scheme /
+  loop.
 * **K = 1000** (``--batch-scenario``, default ``paper_corridor``): the batched scheme's process
   time per run and update, against the same loop (which is K = 1 by construction).
 * **study** (``--study``): wall time of ``fusion-arch -m experiment=paper_reproduction

@@ -564,12 +564,59 @@ class FilteringScheme(Scheme):
         )
         return self.finish(belief, estimate)
 
+    # ------------------------------------------------------------------ the compiled loop
+    #: the scheme's compiled loop (``"indirect"``, ``"direct"``: :mod:`fusion_arch.schemes.
+    #: compiled`); None: the scheme has none
+    compiled_loop_kind: ClassVar[str | None] = None
+    #: the types of the core models that loop computes, in order
+    compiled_loop_models: ClassVar[tuple[type, ...]] = ()
+    #: (class, method names) the loop writes again: a scheme overriding one runs the Python loop
+    compiled_loop_hooks: ClassVar[tuple[tuple[type, tuple[str, ...]], ...]] = ()
+
+    def prepare(self) -> None:
+        """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
+        loop, where it will run."""
+        super().prepare()
+        if self.filter_settings.compiled_loop and self.reproduces_loop():
+            from fusion_arch.schemes.compiled import warm_up
+
+            warm_up(self.compiled_loop_kind)
+
+    def reproduces_loop(self) -> bool:
+        """The scheme's compiled loop is the Python loop's equal here: it has one, with the
+        numpy backend and the sequential update, exactly the core models it computes, no pose
+        measurements, no propagated error mean, and none of :attr:`compiled_loop_hooks`
+        overridden (:meth:`overrides_none_of`)."""
+        return (
+            self.compiled_loop_kind is not None
+            and self.filter_settings.backend.name == "numpy"
+            and self.filter_settings.sequential_update
+            and not self.pose_models
+            and [type(m) for m in self.core_models] == list(self.compiled_loop_models)
+            and not self.propagates_error_mean
+            and self.overrides_none_of(self.compiled_loop_hooks)
+        )
+
     def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
-        """The loop below as one compiled call, if this scheme and configuration have one
-        (default: none); ``filter.compiled_loop=false`` never asks. It takes (belief, inputs,
-        blocks, decisions, output, record), leaves them as :meth:`_python_loop` would, and
-        returns the same (healthy, bound hits)."""
-        return None
+        """The loop below as one compiled call where :meth:`reproduces_loop`, else None;
+        ``filter.compiled_loop=false`` never asks. It takes (belief, inputs, blocks, decisions,
+        output, record), leaves them as :meth:`_python_loop` would, and returns the same
+        (healthy, bound hits)."""
+        return functools.partial(self._compiled_run, gating) if self.reproduces_loop() else None
+
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The call of the scheme's compiled loop (a scheme with a :attr:`compiled_loop_kind`
+        implements it)."""
+        raise NotImplementedError(f"{type(self).__name__} has no compiled loop")
 
     def overrides_none_of(self, hooks: Sequence[tuple[type, Sequence[str]]]) -> bool:
         """None of the (class, method names) ``hooks`` is overridden by this scheme's class:

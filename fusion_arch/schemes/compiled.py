@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,6 +50,7 @@ from fusion_arch.filters.compiled import (
     joint_statistics,
     sequential_rows,
 )
+from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.jit import compiled, contiguous
 from fusion_arch.nav.compiled import (
     accelerometer_rows,
@@ -67,6 +69,7 @@ from fusion_arch.nav.compiled import (
 )
 
 __all__ = [
+    "SharedArguments",
     "compass_arguments",
     "direct_filter_loop",
     "indirect_feedback_loop",
@@ -726,6 +729,46 @@ def direct_filter_loop(
 
 
 # ------------------------------------------------------------------ the loops' arguments
+@dataclass(frozen=True)
+class SharedArguments:
+    """What every loop takes besides its scheme's own figures: the log on the grid
+    (:func:`log_arguments`), the blocks' ``starts``, the ``compass`` samples
+    (:func:`compass_arguments`), the ``limits`` (:func:`limit_arguments`), the ``outputs`` and
+    ``records`` it writes (:func:`output_arguments`, :func:`record_arguments`), the χ² gate's
+    ``threshold`` (−1: no innovation gate) and the compass decisions it writes, ``accepted``
+    (copied back into the loop's :class:`~fusion_arch.filters.gating.CompassDecisions` by
+    :meth:`finish`)."""
+
+    log: tuple[np.ndarray, ...]
+    starts: np.ndarray
+    compass: tuple[np.ndarray, ...]
+    limits: tuple[np.ndarray, ...]
+    outputs: tuple
+    records: tuple[np.ndarray, ...]
+    threshold: float
+    accepted: np.ndarray
+
+    @classmethod
+    def of(cls, scheme, gating, inputs, blocks, decisions, output, record) -> SharedArguments:
+        starts = block_starts(blocks, inputs.steps)
+        accepted = contiguous(decisions.accepted, np.bool_)
+        probability = gating.chi2_probability
+        return cls(
+            log=log_arguments(inputs),
+            starts=starts,
+            compass=compass_arguments(inputs, decisions, starts),
+            limits=limit_arguments(scheme),
+            outputs=output_arguments(output, record, accepted, len(blocks)),
+            records=record_arguments(record),
+            threshold=-1.0 if probability is None else chi2_gate_threshold(probability, 1),
+            accepted=accepted,
+        )
+
+    def finish(self, decisions) -> None:
+        """The loop's compass decisions into ``decisions``."""
+        decisions.accepted[...] = self.accepted
+
+
 def log_arguments(inputs) -> tuple[np.ndarray, ...]:
     """(raw (K, T, 5), available (K, T, 3), dt, time (T,)) of the log's navigation grid."""
     return (

@@ -19,13 +19,11 @@ within a second; parameter random walks from the sensor grade.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
 
-from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
@@ -58,7 +56,6 @@ from fusion_arch.nav.direct_model import (
 from fusion_arch.nav.preintegration import NavInputs
 from fusion_arch.schemes.base import (
     Belief,
-    CompiledLoop,
     FilteringScheme,
     FilterSettings,
     Interval,
@@ -86,6 +83,9 @@ _AVAILABLE = ("encoder_available", "gyro_available", "accel_available")
 
 class DirectFilter(IntervalMeansPlan, FilteringScheme):
     """Total-state EKF at the filter rate on interval-aggregated raw readings."""
+
+    compiled_loop_kind = "direct"
+    compiled_loop_models = (WheelSpeedReadings, GyroReading, AccelerometerReadings, CompassHeading)
 
     kind: ClassVar[str] = "direct"
     layout = TOTAL_STATE
@@ -197,33 +197,6 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
         return belief.mean[:, _PARAMETERS], variances
 
     # ------------------------------------------------------------ the compiled loop
-    def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
-        """:func:`fusion_arch.schemes.compiled.direct_filter_loop` where it reproduces the
-        Python loop (:meth:`reproduces_loop`)."""
-        return functools.partial(self._compiled_run, gating) if self.reproduces_loop() else None
-
-    def reproduces_loop(self) -> bool:
-        """The compiled loop is this scheme's: the numpy backend with the sequential update,
-        the four core models and no pose measurements, and none of the hooks the loop writes
-        again overridden."""
-        return (
-            self.filter_settings.backend.name == "numpy"
-            and self.filter_settings.sequential_update
-            and not self.pose_models
-            and [type(m) for m in self.core_models]
-            == [WheelSpeedReadings, GyroReading, AccelerometerReadings, CompassHeading]
-            and self.overrides_none_of(_COMPILED_HOOKS)
-        )
-
-    def prepare(self) -> None:
-        """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
-        loop."""
-        super().prepare()
-        if self.filter_settings.compiled_loop and self.reproduces_loop():
-            from fusion_arch.schemes.compiled import warm_up
-
-            warm_up("direct")
-
     def _compiled_run(
         self,
         gating: CompassGate,
@@ -234,13 +207,12 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
         output: Output,
         record: Record,
     ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`fusion_arch.schemes.compiled.direct_filter_loop`."""
         from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
 
-        starts = loops.block_starts(blocks, inputs.steps)
+        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
         means = belief.extra["interval_means"]
         wheels, gyro, accelerometer, compass = self.core_models
-        probability = gating.chi2_probability
-        accepted = contiguous(decisions.accepted, np.bool_)
         extra = belief.extra
         (
             belief.mean,
@@ -250,9 +222,9 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
             healthy,
             hits,
         ) = loops.direct_filter_loop(
-            loops.log_arguments(inputs),
-            starts,
-            loops.compass_arguments(inputs, decisions, starts),
+            shared.log,
+            shared.starts,
+            shared.compass,
             tuple(
                 contiguous(a)
                 for a in (
@@ -287,23 +259,22 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
             np.array(
                 [
                     compass.variance,
-                    -1.0 if probability is None else chi2_gate_threshold(probability, 1),
+                    shared.threshold,
                     _PARAMETERS[P.PARAMETER_INDEX["b_compass"]],
                 ],
                 dtype=np.float64,
             ),
-            loops.limit_arguments(self),
-            loops.output_arguments(output, record, accepted, len(blocks)),
-            loops.record_arguments(record),
+            shared.limits,
+            shared.outputs,
+            shared.records,
             LINEARISATION_RATE_TIME_CONSTANT_S,
         )
-        decisions.accepted[...] = accepted
+        shared.finish(decisions)
         return healthy, hits
 
 
-#: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.direct_filter_loop` writes
-#: again: a scheme that overrides one of them runs the Python loop
-_COMPILED_HOOKS = (
+#: what :func:`fusion_arch.schemes.compiled.direct_filter_loop` writes again
+DirectFilter.compiled_loop_hooks = (
     (IntervalMeansPlan, ("plan",)),
     (
         DirectFilter,

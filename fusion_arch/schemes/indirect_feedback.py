@@ -14,14 +14,12 @@ reading halved, now clipped and counted in ``parameter_bound_hits``).
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
-from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
@@ -39,7 +37,6 @@ from fusion_arch.nav.navigation import THETA
 from fusion_arch.nav.preintegration import NavInputs
 from fusion_arch.schemes.base import (
     Belief,
-    CompiledLoop,
     FilteringScheme,
     Interval,
     Output,
@@ -57,6 +54,8 @@ NAVIGATION_COLUMNS = ERROR_STATE.group("navigation")
 class IndirectFeedback(IndirectScheme):
     """Error-state KF with feedback of pose and parameter corrections and error reset."""
 
+    compiled_loop_kind = "indirect"
+    compiled_loop_models = (VelocityDifference, YawRateDifference, CompassHeading)
     #: the compiled loop works in the right-invariant coordinates (``invariant_ekf``)
     invariant_loop: ClassVar[bool] = False
 
@@ -83,35 +82,6 @@ class IndirectFeedback(IndirectScheme):
         return belief.extra["parameters"], self.parameter_variances(belief)
 
     # ------------------------------------------------------------ the compiled loop
-    def compiled_loop(self, gating: CompassGate) -> CompiledLoop | None:
-        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` where it reproduces the
-        Python loop (:meth:`reproduces_loop`)."""
-        return functools.partial(self._compiled_run, gating) if self.reproduces_loop() else None
-
-    def reproduces_loop(self) -> bool:
-        """The compiled loop is this scheme's: the numpy backend with the sequential update,
-        the three core models and no pose measurements, and none of the hooks the loop writes
-        again overridden (the invariant EKF, a subclass, changes the transition, the rows and
-        the retraction)."""
-        return (
-            self.filter_settings.backend.name == "numpy"
-            and self.filter_settings.sequential_update
-            and not self.pose_models
-            and [type(m) for m in self.core_models]
-            == [VelocityDifference, YawRateDifference, CompassHeading]
-            and not self.propagates_error_mean
-            and self.overrides_none_of(self.compiled_loop_hooks)
-        )
-
-    def prepare(self) -> None:
-        """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
-        loop."""
-        super().prepare()
-        if self.filter_settings.compiled_loop and self.reproduces_loop():
-            from fusion_arch.schemes.compiled import warm_up
-
-            warm_up("indirect")
-
     def _compiled_run(
         self,
         gating: CompassGate,
@@ -122,13 +92,13 @@ class IndirectFeedback(IndirectScheme):
         output: Output,
         record: Record,
     ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` (feedback, or the
+        right-invariant coordinates where :attr:`invariant_loop`)."""
         from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
 
-        starts = loops.block_starts(blocks, inputs.steps)
+        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
         velocity, rate, compass = self.core_models
         noise = self.transition.noise
-        probability = gating.chi2_probability
-        accepted = contiguous(decisions.accepted, np.bool_)
         extra = belief.extra
         (
             belief.mean,
@@ -140,9 +110,9 @@ class IndirectFeedback(IndirectScheme):
             hits,
             inside,
         ) = loops.indirect_feedback_loop(
-            loops.log_arguments(inputs),
-            starts,
-            loops.compass_arguments(inputs, decisions, starts),
+            shared.log,
+            shared.starts,
+            shared.compass,
             tuple(
                 contiguous(a)
                 for a in (
@@ -183,21 +153,21 @@ class IndirectFeedback(IndirectScheme):
             np.array(
                 [
                     compass.variance,
-                    -1.0 if probability is None else chi2_gate_threshold(probability, 1),
+                    shared.threshold,
                     P.PARAMETER_INDEX["b_compass"],
                     ERROR_STATE.index("db_compass"),
                 ],
                 dtype=np.float64,
             ),
-            loops.limit_arguments(self),
-            loops.output_arguments(output, record, accepted, len(blocks)),
-            loops.record_arguments(record),
+            shared.limits,
+            shared.outputs,
+            shared.records,
             LINEARISATION_RATE_TIME_CONSTANT_S,
             self.invariant_loop,
         )
         if not inside:
             raise ValueError("pose queries must lie inside the nav block")
-        decisions.accepted[...] = accepted
+        shared.finish(decisions)
         return healthy, hits
 
 
