@@ -10,10 +10,14 @@ The maths is that of :mod:`fusion_arch.nav.error_model` — the step Jacobians A
 finite differences in ``tests/nav``) and their block accumulation
 :func:`~fusion_arch.nav.error_model.accumulate` (suffix products S_A, S_B backwards over the steps;
 Q_d's blocks nn: Σ S_A G Σ Gᵀ S_Aᵀ + S_B Qp S_Bᵀ, np: Σ S_B Qp, pp: Σ Qp). Here each run's steps
-are visited once, backwards, and A_j, B_j, G_j are formed in small scratch arrays and used at
-once, instead of (K, J, 5, 15) arrays and a Python loop over the steps. The numpy route stays the
-reference: both give the same Φ and Q_d to round-off (``tests/nav/test_compiled_error_model.py``,
-1e-12 relative, every degraded mode).
+are visited once, backwards, instead of (K, J, 5, 15) arrays and a Python loop over the steps. The
+products follow the Jacobians' structure: A_j is the identity but for columns 2–4, and B_j, G_j
+are never formed — both are ∂f/∂q times a sparse chain factor (∂q/∂p: 11 non-zeros; ∂q/∂r:
+diagonal but for the two wheels), so M = S_A ∂f/∂q is formed once per step and S_A B_j, S_A G_j
+come from M entry by entry; Q_nn is accumulated on its upper triangle. Against the dense
+5×5 / 5×10 products this takes ≈ 0.4× the time (``block_transition`` alone, in one process). The
+numpy route stays the reference: both give the same Φ and Q_d to round-off
+(``tests/nav/test_compiled_error_model.py``, 1e-12 relative, every degraded mode).
 
 The rows (:func:`velocity_rows`, :func:`angular_rate_rows`) are z and H of
 :func:`~fusion_arch.nav.error_model.velocity_difference` and
@@ -154,7 +158,9 @@ def _chain_row(
 
 @compiled
 def _step(
-    before: np.ndarray,
+    theta: float,
+    ins_vx: float,
+    ins_vy: float,
     speed: float,
     dt: float,
     turn: float,
@@ -162,20 +168,16 @@ def _step(
     speed_source: int,
     ins_source: int,
     encoder_speed: float,
-    encoder_rate: float,
     accel_x: float,
     accel_y: float,
-    raw: np.ndarray,
-    p: np.ndarray,
-    track: float,
     a: np.ndarray,
-    b: np.ndarray,
-    g: np.ndarray,
     fq: np.ndarray,
 ) -> None:
-    """A (5, 5), B (5, 10), G (5, 5) of one step into the scratch arrays (error_model's
-    step_jacobians and IncrementChain.wrt_parameters / wrt_raw, one step of one run)."""
-    theta = before[2]
+    """A_j = ∂f/∂x (5, 5) and ∂f/∂q (5, 5) of one step of one run into the scratch arrays
+    (error_model's step_jacobians). B_j = ∂f/∂q ∂q/∂p and G_j = ∂f/∂q ∂q/∂r
+    (IncrementChain.wrt_parameters / wrt_raw) are not formed: :func:`block_transition` needs
+    them only as S_A B_j and S_A G_j, which it takes as (S_A ∂f/∂q) ∂q/∂p and (S_A ∂f/∂q) ∂q/∂r
+    with the sparse chain factors applied entry by entry."""
     a[:, :] = 0.0
     fq[:, :] = 0.0
     for i in range(5):
@@ -187,7 +189,7 @@ def _step(
     from_ins = speed_source == SPEED_INS
     ins_c = math.cos(theta) if from_ins else 0.0
     ins_s = math.sin(theta) if from_ins else 0.0
-    speed_theta = before[3] * -ins_s + before[4] * ins_c
+    speed_theta = ins_vx * -ins_s + ins_vy * ins_c
     distance = speed * dt
     half = 0.5 * turn
     dir_c, dir_s = math.cos(theta + half), math.sin(theta + half)
@@ -235,18 +237,6 @@ def _step(
     fq[3, Q_GYRO], fq[4, Q_GYRO] = turn_vx * gyro_turn, turn_vy * gyro_turn
     fq[3, Q_RATE], fq[4, Q_RATE] = turn_vx * rate_turn, turn_vy * rate_turn
 
-    # chain rule through q(p, r): B = ∂f/∂q ∂q/∂p, G = ∂f/∂q ∂q/∂r
-    b[:, :] = 0.0
-    for i in range(5):
-        _chain_row(fq[i], raw, encoder_rate, dt, track, p, b[i], 1.0)
-        f_speed, f_rate, f_gyro = fq[i, Q_SPEED], fq[i, Q_RATE], fq[i, Q_GYRO]
-        f_ax, f_ay = fq[i, Q_ACC_X], fq[i, Q_ACC_Y]
-        g[i, 0] = (0.5 * f_speed - f_rate / track) * (1.0 + p[S_LEFT])
-        g[i, 1] = (0.5 * f_speed + f_rate / track) * (1.0 + p[S_RIGHT])
-        g[i, 2] = f_gyro * (1.0 + p[S_GYRO])
-        g[i, 3] = f_ax * (1.0 + p[S_ACC_X])
-        g[i, 4] = f_ay * (1.0 + p[S_ACC_Y])
-
 
 @compiled
 def block_transition(
@@ -281,16 +271,23 @@ def block_transition(
     phi = np.zeros((runs, n, n))
     q = np.zeros((runs, n, n))
     a = np.empty((5, 5))
-    b = np.empty((5, n_p))
-    g = np.empty((5, 5))
     fq = np.empty((5, 5))
+    m = np.empty((5, 5))
     noise = np.empty((5, 5))
     s_a = np.empty((5, 5))
     s_b = np.empty((5, n_p))
-    new_a = np.empty((5, 5))
+    s_b_walk = np.empty((5, n_p))
     q_nn = np.empty((5, 5))
     q_np = np.empty((5, n_p))
     for k in range(runs):
+        p = parameters[k]
+        wheel_left, wheel_right = 1.0 + p[S_LEFT], 1.0 + p[S_RIGHT]
+        gyro_scale, accel_x_scale, accel_y_scale = (
+            1.0 + p[S_GYRO],
+            1.0 + p[S_ACC_X],
+            1.0 + p[S_ACC_Y],
+        )
+        width = track[k]
         s_a[:, :] = 0.0
         for i in range(5):
             s_a[i, i] = 1.0
@@ -299,7 +296,9 @@ def block_transition(
         q_np[:, :] = 0.0
         for j in range(steps - 1, -1, -1):
             _step(
-                before[k, j],
+                before[k, j, 2],
+                before[k, j, 3],
+                before[k, j, 4],
                 speed[k, j],
                 dt[j],
                 turn[k, j],
@@ -307,61 +306,95 @@ def block_transition(
                 speed_source[k, j],
                 ins_source[k, j],
                 encoder_speed[k, j],
-                encoder_rate[k, j],
                 accel_increment[k, j, 0],
                 accel_increment[k, j, 1],
-                raw[k, j],
-                parameters[k],
-                track[k],
                 a,
-                b,
-                g,
                 fq,
             )
-            # noise of step j enters after it: S_A (suffix of the steps after j) G_j Σ_j^½
+            # M = S_A ∂f/∂q over ∂f/∂q's structural non-zeros (speed: rows 0, 1, 3, 4;
+            # rate, gyro: all rows; accelerometer: rows 3, 4), S_A the suffix after step j
             for i in range(5):
-                for c in range(5):
-                    acc = 0.0
-                    for m in range(5):
-                        acc += s_a[i, m] * g[m, c]
-                    noise[i, c] = acc * sigma[j, c]
+                s0, s1, s2, s3, s4 = s_a[i, 0], s_a[i, 1], s_a[i, 2], s_a[i, 3], s_a[i, 4]
+                m[i, Q_SPEED] = (
+                    s0 * fq[0, Q_SPEED]
+                    + s1 * fq[1, Q_SPEED]
+                    + s3 * fq[3, Q_SPEED]
+                    + s4 * fq[4, Q_SPEED]
+                )
+                for col in (Q_RATE, Q_GYRO):
+                    m[i, col] = (
+                        s0 * fq[0, col]
+                        + s1 * fq[1, col]
+                        + s2 * fq[2, col]
+                        + s3 * fq[3, col]
+                        + s4 * fq[4, col]
+                    )
+                for col in (Q_ACC_X, Q_ACC_Y):
+                    m[i, col] = s3 * fq[3, col] + s4 * fq[4, col]
+                # noise of step j enters after it: S_A G_j Σ_j^½ = M ∂q/∂r Σ_j^½
+                noise[i, 0] = (
+                    (0.5 * m[i, Q_SPEED] - m[i, Q_RATE] / width) * wheel_left * sigma[j, 0]
+                )
+                noise[i, 1] = (
+                    (0.5 * m[i, Q_SPEED] + m[i, Q_RATE] / width) * wheel_right * sigma[j, 1]
+                )
+                noise[i, 2] = m[i, Q_GYRO] * gyro_scale * sigma[j, 2]
+                noise[i, 3] = m[i, Q_ACC_X] * accel_x_scale * sigma[j, 3]
+                noise[i, 4] = m[i, Q_ACC_Y] * accel_y_scale * sigma[j, 4]
+                for col in range(n_p):
+                    s_b_walk[i, col] = s_b[i, col] * walk[j, col]
+                    q_np[i, col] += s_b_walk[i, col]
+            # Q_nn += S_A G Σ Gᵀ S_Aᵀ + S_B Qp S_Bᵀ (upper triangle; mirrored at the end)
             for i in range(5):
-                for c in range(5):
+                for c in range(i, 5):
                     acc = 0.0
-                    for m in range(5):
-                        acc += noise[i, m] * noise[c, m]
-                    for m in range(n_p):
-                        acc += s_b[i, m] * walk[j, m] * s_b[c, m]
+                    for col in range(5):
+                        acc += noise[i, col] * noise[c, col]
+                    for col in range(n_p):
+                        acc += s_b_walk[i, col] * s_b[c, col]
                     q_nn[i, c] += acc
-                for m in range(n_p):
-                    q_np[i, m] += s_b[i, m] * walk[j, m]
-            # suffix products: S_B ← S_B + S_A B_j, S_A ← S_A A_j
+            # suffix products: S_B ← S_B + M ∂q/∂p (= S_A B_j), S_A ← S_A A_j (A_j = I but for
+            # column 2, rows 0, 1, 3, 4, and columns 3, 4 of rows 0, 1, 3, 4)
+            raw_left, raw_right = raw[k, j, 0], raw[k, j, 1]
+            half_left, half_right = 0.5 * raw_left, 0.5 * raw_right
+            turn_left, turn_right = raw_left / width, raw_right / width
+            turn_track = encoder_rate[k, j] / (1.0 + p[S_TRACK])
+            gyro_raw, accel_x_raw, accel_y_raw, step = (
+                raw[k, j, 2],
+                raw[k, j, 3],
+                raw[k, j, 4],
+                dt[j],
+            )
             for i in range(5):
-                for m in range(n_p):
-                    acc = 0.0
-                    for r in range(5):
-                        acc += s_a[i, r] * b[r, m]
-                    s_b[i, m] += acc
-                for c in range(5):
-                    acc = 0.0
-                    for r in range(5):
-                        acc += s_a[i, r] * a[r, c]
-                    new_a[i, c] = acc
-            s_a[:, :] = new_a
+                m_v, m_r, m_g = m[i, Q_SPEED], m[i, Q_RATE], m[i, Q_GYRO]
+                m_ax, m_ay = m[i, Q_ACC_X], m[i, Q_ACC_Y]
+                s_b[i, S_LEFT] += m_v * half_left - m_r * turn_left
+                s_b[i, S_RIGHT] += m_v * half_right + m_r * turn_right
+                s_b[i, S_TRACK] += -m_r * turn_track
+                s_b[i, S_GYRO] += m_g * gyro_raw
+                s_b[i, B_GYRO] += m_g * step
+                s_b[i, S_ACC_X] += m_ax * accel_x_raw
+                s_b[i, B_ACC_X] += m_ax * step
+                s_b[i, S_ACC_Y] += m_ay * accel_y_raw
+                s_b[i, B_ACC_Y] += m_ay * step
+                s0, s1, s2, s3, s4 = s_a[i, 0], s_a[i, 1], s_a[i, 2], s_a[i, 3], s_a[i, 4]
+                s_a[i, 2] = s0 * a[0, 2] + s1 * a[1, 2] + s2 + s3 * a[3, 2] + s4 * a[4, 2]
+                s_a[i, 3] = s0 * a[0, 3] + s1 * a[1, 3] + s3 * a[3, 3]
+                s_a[i, 4] = s0 * a[0, 4] + s1 * a[1, 4] + s4 * a[4, 4]
         for i in range(5):
             for c in range(5):
                 phi[k, i, c] = s_a[i, c]
-                q[k, i, c] = 0.5 * (q_nn[i, c] + q_nn[c, i])
-            for m in range(n_p):
-                phi[k, i, 5 + m] = s_b[i, m]
-                q[k, i, 5 + m] = q_np[i, m]
-                q[k, 5 + m, i] = q_np[i, m]
-        for m in range(n_p):
-            phi[k, 5 + m, 5 + m] = 1.0
+                q[k, i, c] = q_nn[min(i, c), max(i, c)]
+            for col in range(n_p):
+                phi[k, i, 5 + col] = s_b[i, col]
+                q[k, i, 5 + col] = q_np[i, col]
+                q[k, 5 + col, i] = q_np[i, col]
+        for col in range(n_p):
+            phi[k, 5 + col, 5 + col] = 1.0
             total = 0.0
             for j in range(steps):
-                total += walk[j, m]
-            q[k, 5 + m, 5 + m] = total
+                total += walk[j, col]
+            q[k, 5 + col, 5 + col] = total
     return phi, q
 
 
