@@ -106,7 +106,7 @@ def navigation_series(log: SensorLog, est_t: np.ndarray) -> dict[str, np.ndarray
     """``nav_t``, ``heading_encoder``/``heading_gyro``, ``rate_encoder``/``rate_gyro`` and
     ``dr_pose`` of run 0 (module doc); needs no truth."""
     first = log.select_runs([0]).without_truth()
-    inputs = preintegrate(first)
+    inputs = preintegrate(first, compiled=False)  # numpy: a report loads no numba
     nominal = zero_parameters(1)
     inc = step_increments(inputs, nominal)
     theta0 = float(log.initial_pose[2])

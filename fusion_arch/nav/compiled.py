@@ -99,6 +99,7 @@ __all__ = [
     "gyro_rows",
     "heading_query",
     "heading_rows",
+    "interval_integrals",
     "navigate",
     "pose_advance",
     "rate_model_rows",
@@ -1468,6 +1469,65 @@ def smoothed_gyro_rate(
     return out
 
 
+@compiled
+def interval_integrals(
+    start: np.ndarray,
+    end: np.ndarray,
+    values: np.ndarray,
+    valid: np.ndarray,
+    t_start: np.ndarray,
+    t_end: np.ndarray,
+    tolerance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(integral (K, J, d), available (K, J)) of an interval stream over the nav steps
+    (t_start_j, t_end_j]: ``nav.preintegration._integrate``'s numpy route (its reference,
+    ``tests/nav/test_nav_preintegration.py``, and both equal brute force) in one merge pass.
+
+    ``start``, ``end`` (N,) the samples' ascending, non-overlapping intervals, ``values``
+    (K, N, d) (0 where invalid), ``valid`` (K, N), ``t_start``, ``t_end`` (J,) ascending. The
+    integral is Σ_i values_i · |(start_i, end_i] ∩ (t_start, t_end]| summed directly (not as a
+    difference of cumulative sums, which loses digits over a long log); a step is available
+    where the samples cover it to within ``tolerance`` [s] and none overlapping it by more
+    than ``tolerance`` is invalid."""
+    runs, n, d = values.shape
+    steps = t_end.shape[0]
+    integral = np.zeros((runs, steps, d))
+    available = np.zeros((runs, steps), dtype=np.bool_)
+    invalid = np.zeros((runs, n + 1), dtype=np.int64)
+    for k in range(runs):
+        for i in range(n):
+            invalid[k, i + 1] = invalid[k, i] + (0 if valid[k, i] else 1)
+    after_start = 0  # first sample ending after t_start
+    first = 0  # first sample ending after t_start + tolerance
+    stop = 0  # first sample starting at or after t_end − tolerance
+    for j in range(steps):
+        a, b = t_start[j], t_end[j]
+        while after_start < n and end[after_start] <= a:
+            after_start += 1
+        while first < n and end[first] <= a + tolerance:
+            first += 1
+        while stop < n and start[stop] < b - tolerance:
+            stop += 1
+        covered = 0.0
+        i = after_start
+        while i < n and start[i] < b:
+            overlap = min(end[i], b) - max(start[i], a)
+            if overlap > 0.0:
+                covered += overlap
+                for k in range(runs):
+                    for c in range(d):
+                        integral[k, j, c] += values[k, i, c] * overlap
+            i += 1
+        full = covered >= (b - a) - tolerance
+        last = max(stop, first)
+        for k in range(runs):
+            available[k, j] = full and invalid[k, last] == invalid[k, first]
+            if not available[k, j]:
+                for c in range(d):
+                    integral[k, j, c] = 0.0
+    return integral, available
+
+
 @functools.cache
 def warm_up() -> None:
     """Load (or compile) the kernels the schemes call once per process, outside any timed
@@ -1475,6 +1535,9 @@ def warm_up() -> None:
     k, j = 1, 1
     f = np.zeros
     smoothed_gyro_rate(np.ones((k, j, 3), dtype=np.bool_), np.ones(j), f((k, j)), f(k), 0.5)
+    interval_integrals(
+        f(j), np.ones(j), f((k, j, 2)), np.ones((k, j), dtype=np.bool_), f(j), np.ones(j), 1e-9
+    )
     # the trajectory's arguments of block_transition (error_model.transition_arguments' layout)
     trajectory = (
         f((k, j, 5)),

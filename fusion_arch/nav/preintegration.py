@@ -377,9 +377,27 @@ def _cumulative(
 
 
 def _integrate(
-    samples: _IntervalSamples, t_start: np.ndarray, t_end: np.ndarray
+    samples: _IntervalSamples, t_start: np.ndarray, t_end: np.ndarray, compiled: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Raw integrals (K, J, d) over (t_start, t_end] and availability (K, J)."""
+    """Raw integrals (K, J, d) over (t_start, t_end] and availability (K, J).
+
+    ``compiled``: one merge pass over samples and steps
+    (:func:`fusion_arch.nav.compiled.interval_integrals`, ≈ 0.1× this route's time on a 100 Hz
+    log); else differences of cumulative sums, the numpy reference below (both equal brute force,
+    ``tests/nav/test_nav_preintegration.py``)."""
+    if compiled:
+        from fusion_arch.jit import contiguous
+        from fusion_arch.nav.compiled import interval_integrals  # numba: loaded on first use
+
+        return interval_integrals(
+            contiguous(samples.start),
+            contiguous(samples.end),
+            contiguous(samples.values),
+            contiguous(samples.valid, np.bool_),
+            contiguous(t_start),
+            contiguous(t_end),
+            TIME_TOLERANCE_S,
+        )
     values = np.moveaxis(samples.values, -1, 0)  # (d, K, N)
     k_end = np.searchsorted(samples.end, t_end, side="right")
     k_start = np.searchsorted(samples.end, t_start, side="right")
@@ -401,8 +419,9 @@ def _integrate(
     return np.moveaxis(integral, 0, -1), available
 
 
-def preintegrate(log: SensorLog) -> NavInputs:
-    """Raw integrals of every interval sensor of ``log`` on its navigation grid (see module doc)."""
+def preintegrate(log: SensorLog, compiled: bool = True) -> NavInputs:
+    """Raw integrals of every interval sensor of ``log`` on its navigation grid (see module doc);
+    ``compiled``: the integrals by the numba merge pass, else by the numpy route (``_integrate``)."""
     if log.has("encoders"):
         grid_source = "encoders"
     elif log.has("gyro"):
@@ -429,7 +448,7 @@ def preintegrate(log: SensorLog) -> NavInputs:
     def integrate(name: str, columns: int) -> tuple[np.ndarray, np.ndarray]:
         if not log.has(name):
             return np.zeros((runs, steps, columns)), np.zeros((runs, steps), dtype=bool)
-        return _integrate(_interval_samples(log.streams[name], name), t_start, time)
+        return _integrate(_interval_samples(log.streams[name], name), t_start, time, compiled)
 
     gyro, gyro_ok = integrate("gyro", 1)
     accel, accel_ok = integrate("accelerometer", 2)

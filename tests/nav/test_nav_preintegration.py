@@ -63,10 +63,12 @@ def _brute_force(stream: Stream, name: str, a: np.ndarray, b: np.ndarray):
     return np.where(available[..., None], integral, 0.0), available
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["merge_pass", "cumulative_sums"])
 @pytest.mark.parametrize("gap", [None, ("gyro", 1.6, 1.75), ("accelerometer", 1.2, 1.3)])
-def test_integrals_equal_brute_force(gap) -> None:
+def test_integrals_equal_brute_force(gap, compiled: bool) -> None:
+    """Both routes (numba merge pass, numpy cumulative sums) equal brute force."""
     log = _random_log(gap)
-    inputs = preintegrate(log)
+    inputs = preintegrate(log, compiled=compiled)
     a, b = inputs.time_start, inputs.time
     for name, fields, mask in (
         ("gyro", ("gyro_integral",), "gyro_available"),
@@ -229,3 +231,19 @@ def test_compass_samples_of_a_block_equal_the_scan_of_every_sample() -> None:
         block = inputs.block(start, stop)
         np.testing.assert_array_equal(block.compass_step, compass_step[want] - start)
         np.testing.assert_array_equal(block.compass_samples(0, stop - start), np.arange(want.size))
+
+
+@pytest.mark.parametrize("gap", [None, ("gyro", 1.6, 1.75), ("encoders", 1.5, 1.7)])
+def test_merge_pass_equals_cumulative_sums(gap) -> None:
+    """The compiled merge pass and the numpy route give the same inputs: integrals to
+    round-off, every availability mask identical (gaps, dropouts, filler steps)."""
+    log = _random_log(gap)
+    if gap is None:  # the gyro's own timetable as the grid: steps end on its sample boundaries
+        log = replace(log, streams={k: v for k, v in log.streams.items() if k != "encoders"})
+    fast, reference = preintegrate(log, compiled=True), preintegrate(log, compiled=False)
+    for name in ("gyro_available", "accel_available", "encoder_available"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(reference, name), err_msg=name)
+    for name in ("gyro_integral", "accel_x_integral", "accel_y_integral"):
+        np.testing.assert_allclose(
+            getattr(fast, name), getattr(reference, name), rtol=1e-12, atol=1e-15, err_msg=name
+        )
