@@ -42,7 +42,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 
@@ -280,6 +280,20 @@ def study_wall_time(runs: int = 100) -> float:
 
 
 # ---------------------------------------------------------------------------- report
+def _interleaved(scheme: Scheme, log: SensorLog, repeats: int) -> tuple[SchemeTiming, float]:
+    """(the scheme's timing, the filterpy loop's process seconds per update), each the least
+    of ``repeats`` measurements taken in turn — scheme, loop, scheme, loop … — so that a slow
+    spell of the shared machine falls on both sides of the ratio, not on one."""
+    timing = time_scheme(scheme, log, 1)
+    loop_s = filterpy_loop(timing.size, timing.updates, repeats=1)
+    for _ in range(max(1, repeats) - 1):
+        again = time_scheme(scheme, log, 1)
+        if again.cpu_s < timing.cpu_s:
+            timing = replace(timing, cpu_s=again.cpu_s, wall_s=min(again.wall_s, timing.wall_s))
+        loop_s = min(loop_s, filterpy_loop(timing.size, timing.updates, repeats=1))
+    return timing, loop_s / timing.updates
+
+
 def _scheme_rows(
     schemes: Sequence[str], rates: Sequence[float], scenario: str, runs: int, repeats: int = 1
 ) -> list[dict[str, float | str]]:
@@ -290,8 +304,7 @@ def _scheme_rows(
             scheme = make_scheme(name, rate)
             if not isinstance(scheme, FilteringScheme):
                 continue
-            timing = time_scheme(scheme, log, repeats)
-            loop_s = filterpy_loop(timing.size, timing.updates, repeats=repeats) / timing.updates
+            timing, loop_s = _interleaved(scheme, log, repeats)
             rows.append(
                 {
                     "scheme": name,

@@ -20,12 +20,13 @@ loops of :mod:`fusion_arch.schemes.compiled`). After editing one of those, delet
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-__all__ = ["compiled", "contiguous"]
+__all__ = ["compiled", "contiguous", "settle_heap"]
 
 
 def compiled(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -43,3 +44,18 @@ def contiguous(array: Any, dtype: Any = np.float64) -> np.ndarray:
     needed): the layout the compiled kernels are called with, so one compiled version serves
     every call."""
     return np.ascontiguousarray(array, dtype=dtype)
+
+
+def settle_heap() -> None:
+    """Collect the garbage, then freeze what is alive (``gc.freeze``): the objects loaded so far
+    — numba and the kernels it loaded, ≈ 200,000 — leave the collector's generations, so a full
+    collection falling inside a timed run scans only what the run itself allocated.
+
+    Measured (``Scheme.run`` of ``direct_filter`` and ``indirect_feedback`` on
+    ``waypoint_tour``, K = 1, 10 Hz, four runs after ``prepare``, ``gc.callbacks``): unfrozen, one
+    run in four held a full collection of 100–140 ms, against a run of 0.15–0.3 s; frozen, no
+    collection above 1 ms. The first call scans the whole heap once (≈ 0.1 s); later calls only
+    what was allocated since. Frozen objects are still freed when their reference count drops
+    to zero; only reference cycles among them are no longer collected."""
+    gc.collect()
+    gc.freeze()

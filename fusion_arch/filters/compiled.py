@@ -50,6 +50,7 @@ __all__ = [
     "repeated_while_turning",
     "rows_arguments",
     "sequential_rows",
+    "sequential_rows_nis",
     "warm_up",
 ]
 
@@ -81,10 +82,26 @@ def sequential_rows(
     ``x_prior`` (K, n), ``P_prior`` (K, n, n), ``y`` (K, m) the joint innovation z − h(x⁻),
     ``H`` (K, m, n), ``r`` (K, m) the row variances (the diagonal of R).
     """
+    x, P, _ = sequential_rows_nis(x_prior, P_prior, y, H, r)
+    return x, P
+
+
+@compiled
+def sequential_rows_nis(
+    x_prior: np.ndarray, P_prior: np.ndarray, y: np.ndarray, H: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`sequential_rows` and the joint NIS yᵀ S⁻¹ y (K,) of the same rows, from the rows
+    themselves: Σ_k y_k² / (hᵀ P h + r)_k over the sequential innovations y_k and their
+    variances at each row's step. With R diagonal these are the innovations whitened by
+    S = L D Lᵀ (y_k = (L⁻¹ y)_k, D_kk = (hᵀ P h + r)_k: the innovation decomposition,
+    Anderson & Moore 1979 §5.3), so the sum equals :func:`joint_statistics`' NIS — to round-off,
+    ``tests/filters/test_compiled_kernels.py`` — without forming S or solving with it. A zero
+    row (skipped) adds y_k² / r_k."""
     runs, n = x_prior.shape
     m = y.shape[1]
     x_out = x_prior.copy()
     P_out = P_prior.copy()
+    nis = np.zeros(runs)
     Ph = np.empty(n)
     hP = np.empty(n)
     gain = np.empty(n)
@@ -110,6 +127,7 @@ def sequential_rows(
                     count += 1
             zero = count == 0
             if zero and r[k, row] != 0.0 and np.isfinite(y[k, row]) and finite:
+                nis[k] += y[k, row] ** 2 / r[k, row]
                 if not symmetric:
                     _symmetrise_in_place(P)
                     symmetric = True
@@ -140,6 +158,7 @@ def sequential_rows(
                 j = nonzero[e]
                 hPh += h[j] * Ph[j]
             denominator = hPh + s
+            nis[k] += y_k * y_k / denominator
             for i in range(n):
                 gain[i] = Ph[i] / denominator
                 x[i] += gain[i] * y_k
@@ -157,7 +176,7 @@ def sequential_rows(
                     P[i, j] = P[i, j] - Ah[i] * gain[j] + s * gain[i] * gain[j]
             _symmetrise_in_place(P)
             exact = True
-    return x_out, P_out
+    return x_out, P_out, nis
 
 
 @compiled

@@ -231,11 +231,20 @@ class Scheme(abc.ABC):
                 raise SchemeError(str(exc)) from exc
 
     def prepare(self) -> None:
-        """Load what the first run would otherwise load inside its own timing (the compiled
-        navigation, error-model and model kernels, :mod:`fusion_arch.nav.compiled`, and those
-        of :mod:`fusion_arch.filters.compiled` the loop and the compass gate use whatever the
-        backend — loaded for every scheme, outside any timing; the backend's kernels), so that
-        CPU time measured around :meth:`run` is the estimate's."""
+        """Load what the first run would otherwise load inside its own timing (:meth:`_load`),
+        then settle the heap (:func:`fusion_arch.jit.settle_heap`: what was loaded leaves the
+        garbage collector's generations), so that CPU time measured around :meth:`run` is the
+        estimate's."""
+        from fusion_arch.jit import settle_heap
+
+        self._load()
+        settle_heap()
+
+    def _load(self) -> None:
+        """The compiled navigation, error-model and model kernels
+        (:mod:`fusion_arch.nav.compiled`) and those of :mod:`fusion_arch.filters.compiled` the
+        loop and the compass gate use whatever the backend — loaded for every scheme; the
+        backend's kernels."""
         from fusion_arch.filters.compiled import warm_up as warm_up_filters
         from fusion_arch.nav.compiled import warm_up
 
@@ -573,10 +582,10 @@ class FilteringScheme(Scheme):
     #: (class, method names) the loop writes again: a scheme overriding one runs the Python loop
     compiled_loop_hooks: ClassVar[tuple[tuple[type, tuple[str, ...]], ...]] = ()
 
-    def prepare(self) -> None:
+    def _load(self) -> None:
         """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
         loop, where it will run."""
-        super().prepare()
+        super()._load()
         if self.filter_settings.compiled_loop and self.reproduces_loop():
             from fusion_arch.schemes.compiled import warm_up
 

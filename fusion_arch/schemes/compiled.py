@@ -9,8 +9,9 @@ Python loop calls one by one (:mod:`fusion_arch.nav.compiled`: ``navigate``,
 ``error_state_transition``, ``velocity_model_rows``, ``rate_model_rows``,
 ``compass_model_rows``, ``smoothed_gyro_rate``, ``direct_prediction``, ``wheel_speed_rows``,
 ``gyro_rows``, ``accelerometer_rows``, ``direct_compass_rows``, ``pose_advance``,
-``se2_retract``; :mod:`fusion_arch.filters.compiled`: ``gate_rows``, ``joint_statistics``,
-``sequential_rows``, ``finite_beliefs``). Only the glue between them is written again here: the
+``se2_retract``; :mod:`fusion_arch.filters.compiled`: ``gate_rows``, ``sequential_rows`` with
+the NIS of ``joint_statistics`` taken from its own innovations (``sequential_rows_nis``),
+``finite_beliefs``). Only the glue between them is written again here: the
 block slicing, the numpy backend's predict P ← sym(Φ P Φᵀ + Q) (x ← Φ x for the error state;
 the direct model's own x⁻), the stacking of the rows, the projection onto
 ``filter.parameter_bounds``, the correction (feedback p ← p + δp̂, navigation ← navigation + δ̂
@@ -47,8 +48,7 @@ import numpy as np
 from fusion_arch.filters.compiled import (
     finite_beliefs,
     gate_rows,
-    joint_statistics,
-    sequential_rows,
+    sequential_rows_nis,
 )
 from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.jit import compiled, contiguous
@@ -137,7 +137,10 @@ def _compass_samples(m, compass, runs):
 def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, accepted):
     """The compass gate on the rows after ``core_rows`` (``filters.gating.gate_compass_rows``,
     decisions into ``accepted`` (K, C) of the log) and the numpy backend's sequential update
-    (``update_rows``: variance 1 for rows without data). Returns (x, P, rows' valid, NIS)."""
+    (``update_rows``: variance 1 for rows without data; its NIS from the sequential
+    innovations, :func:`~fusion_arch.filters.compiled.sequential_rows_nis`, where
+    ``update_rows`` takes it from S = H P Hᵀ + R: the same to round-off). Returns (x, P, rows'
+    valid, NIS)."""
     runs, rows = y.shape
     count = rows - core_rows
     if count > 0:
@@ -147,13 +150,12 @@ def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, 
             for c in range(count):
                 accepted[k, samples[c]] = accept[k, c]
     variances = np.empty((runs, rows))
-    noise = np.zeros((runs, rows, rows))
     for k in range(runs):
         for i in range(rows):
             variances[k, i] = r[k, i] if ok[k, i] else 1.0
-            noise[k, i, i] = variances[k, i]
-    _, nis = joint_statistics(P, h, noise, y)
-    x, P = sequential_rows(x, P, y, h, variances)
+    # the joint NIS from the sequential innovations (sequential_rows_nis: equal to
+    # joint_statistics' to round-off), not from S formed and solved a second time
+    x, P, nis = sequential_rows_nis(x, P, y, h, variances)
     return x, P, ok, nis
 
 

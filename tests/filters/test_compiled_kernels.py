@@ -1,12 +1,18 @@
 """The compiled joint statistics of the numpy backend's sequential update (S and the NIS by
-elimination, fusion_arch/filters/compiled.py) equal the explicit-inverse route."""
+elimination, fusion_arch/filters/compiled.py) equal the explicit-inverse route; the NIS the
+sequential update takes from its own innovations equals both."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fusion_arch.filters.compiled import joint_statistics, rows_arguments
+from fusion_arch.filters.compiled import (
+    joint_statistics,
+    rows_arguments,
+    sequential_rows,
+    sequential_rows_nis,
+)
 
 
 def _spd(rng: np.random.Generator, runs: int, dim: int) -> np.ndarray:
@@ -43,3 +49,29 @@ def test_joint_statistics_pivot_on_a_permuted_system() -> None:
     y = np.array([[1.0, -0.5]])
     _, nis = joint_statistics(*rows_arguments(P, H, R, y))
     np.testing.assert_allclose(nis, y[0] @ np.linalg.inv(R[0]) @ y[0], rtol=1e-14)
+
+
+@pytest.mark.parametrize("m", [1, 4, 7])
+def test_sequential_innovations_give_the_joint_nis(m: int) -> None:
+    """Σ y_k² / (hᵀPh + r)_k over the sequential rows is yᵀ S⁻¹ y (diagonal R): sparse rows, a
+    zero row with data (skipped by the update, y²/r counted), a row without data (variance 1,
+    y = 0); the posterior is :func:`sequential_rows`' to the last bit."""
+    rng = np.random.default_rng(80 + m)
+    runs, n = 5, 20
+    P = _spd(rng, runs, n) * 1e-2
+    H = rng.standard_normal((runs, m, n)) * (rng.random((runs, m, n)) < 0.3)
+    r = rng.uniform(0.01, 0.5, (runs, m))
+    y = rng.standard_normal((runs, m)) * 0.3
+    H[1, 0] = 0.0  # zero row with an innovation
+    H[3, -1], y[3, -1], r[3, -1] = 0.0, 0.0, 1.0  # a row without data
+    x = rng.standard_normal((runs, n))
+    args = rows_arguments(x, P, y, H, r)
+    x_post, P_post, nis = sequential_rows_nis(*args)
+    _, nis_joint = joint_statistics(*rows_arguments(P, H, r[..., None] * np.eye(m), y))
+    S = H @ P @ np.swapaxes(H, 1, 2) + r[..., None] * np.eye(m)
+    nis_inverse = np.einsum("km,kmn,kn->k", y, np.linalg.inv(S), y)
+    np.testing.assert_allclose(nis, nis_joint, rtol=1e-11, atol=0)
+    np.testing.assert_allclose(nis, nis_inverse, rtol=1e-11, atol=0)
+    x_ref, P_ref = sequential_rows(*args)
+    np.testing.assert_array_equal(x_post, x_ref)
+    np.testing.assert_array_equal(P_post, P_ref)
