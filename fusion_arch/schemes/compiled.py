@@ -88,6 +88,7 @@ _INDIRECT_CORE_ROWS = 3
 _DIRECT_CORE_ROWS = 5
 #: the direct state without its count phases (pose, v, ω, a, ten parameters)
 _DIRECT_CORE = 16
+_POSE_COLUMNS = 5  # the columns (x, y, θ, v, ω) of the pose advance's non-identity rows
 
 
 @compiled
@@ -577,6 +578,35 @@ def indirect_feedback_loop(
 
 
 @compiled
+def _pose_rows_transform(P, f, scratch):
+    """P ← F P Fᵀ in place for F = ``f`` of :func:`~fusion_arch.nav.compiled.pose_advance`: the
+    identity but for the pose rows 0–2, whose entries are non-zero in the columns x, y, θ, v, ω
+    (0–4) only. The rows first (F P), then the columns ((F P) Fᵀ), each over those 5 columns
+    (3 × 5 × n products each way, where the dense 3 × 16 by 16 × n products took two BLAS calls
+    and two allocations per update; the compiled-loop tests hold it to the Python loop's dense
+    product, 1e-9)."""
+    n = P.shape[0]
+    for i in range(3):
+        for j in range(n):
+            acc = 0.0
+            for c in range(_POSE_COLUMNS):
+                acc += f[i, c] * P[c, j]
+            scratch[i, j] = acc
+    for i in range(3):
+        for j in range(n):
+            P[i, j] = scratch[i, j]
+    for j in range(n):
+        for i in range(3):
+            acc = 0.0
+            for c in range(_POSE_COLUMNS):
+                acc += P[j, c] * f[i, c]
+            scratch[i, j] = acc
+    for j in range(n):
+        for i in range(3):
+            P[j, i] = scratch[i, j]
+
+
+@compiled
 def direct_filter_loop(
     log,
     starts,
@@ -621,6 +651,7 @@ def direct_filter_loop(
     no_nominal = np.zeros((runs, random_walk.shape[0]))
     pose_out, degraded_out, accepted, output_position, record_position = outputs
     bias_column = int(compass_model[2])
+    changed = np.empty((3, n))
     for m in range(starts.shape[0] - 1):
         a, b = starts[m], starts[m + 1]
         raw_b, available_b, dt_b, _, _ = _block(log, a, b)
@@ -707,18 +738,7 @@ def direct_filter_loop(
                 x[k, i] = moved[k, i]
             smoothed_rate[k] = keep * smoothed_rate[k] + (1.0 - keep) * moved[k, 4]
             smoothed_speed[k] = keep * smoothed_speed[k] + (1.0 - keep) * moved[k, 3]
-            pose_rows = np.zeros((3, n))
-            for i in range(3):
-                for j in range(_DIRECT_CORE):
-                    pose_rows[i, j] = f[k, i, j]
-            changed = pose_rows @ P[k]
-            for i in range(3):
-                for j in range(n):
-                    P[k, i, j] = changed[i, j]
-            columns = P[k] @ pose_rows.T
-            for i in range(n):
-                for j in range(3):
-                    P[k, i, j] = columns[i, j]
+            _pose_rows_transform(P[k], f[k], changed)
             row = output_position[m]
             if row >= 0:
                 for i in range(3):
