@@ -102,6 +102,7 @@ __all__ = [
     "interval_integrals",
     "navigate",
     "pose_advance",
+    "propagated_errors",
     "rate_model_rows",
     "se2_retract",
     "smoothed_gyro_rate",
@@ -397,6 +398,83 @@ def block_transition(
                 total += walk[j, col]
             q[k, 5 + col, 5 + col] = total
     return phi, q
+
+
+@compiled
+def propagated_errors(
+    before: np.ndarray,
+    speed: np.ndarray,
+    dt: np.ndarray,
+    turn: np.ndarray,
+    heading_source: np.ndarray,
+    speed_source: np.ndarray,
+    ins_source: np.ndarray,
+    encoder_speed: np.ndarray,
+    encoder_rate: np.ndarray,
+    accel_increment: np.ndarray,
+    raw: np.ndarray,
+    parameters: np.ndarray,
+    track: np.ndarray,
+    nav_error: np.ndarray,
+    drift: np.ndarray,
+) -> np.ndarray:
+    """(K, J, 3) the pose part of δ_j = A_j δ_{j−1} + B_j δp over a block's steps from
+    δ_0 = ``nav_error`` (K, 5) with the parameter error ``drift`` (K, 10) held: the feed-forward
+    output's propagated error (``schemes.indirect_feedforward._propagated_pose_errors``, whose
+    numpy route through ``error_model.step_jacobians`` is the reference,
+    ``tests/nav/test_compiled_error_model.py``). The trajectory arguments are
+    :func:`block_transition`'s; A_j and ∂f/∂q come from the same step Jacobian, and
+    B_j δp = ∂f/∂q (∂q/∂p δp) with the chain factor applied to δp as a 5-vector."""
+    runs, steps = speed.shape
+    out = np.empty((runs, steps, 3))
+    a = np.empty((5, 5))
+    fq = np.empty((5, 5))
+    error = np.empty(5)
+    moved = np.empty(5)
+    dq = np.empty(5)
+    for k in range(runs):
+        p, d = parameters[k], drift[k]
+        width = track[k]
+        for i in range(5):
+            error[i] = nav_error[k, i]
+        for j in range(steps):
+            _step(
+                before[k, j, 2],
+                before[k, j, 3],
+                before[k, j, 4],
+                speed[k, j],
+                dt[j],
+                turn[k, j],
+                heading_source[k, j],
+                speed_source[k, j],
+                ins_source[k, j],
+                encoder_speed[k, j],
+                accel_increment[k, j, 0],
+                accel_increment[k, j, 1],
+                a,
+                fq,
+            )
+            # ∂q/∂p δp (IncrementChain.wrt_parameters applied to δp)
+            r = raw[k, j]
+            dq[Q_SPEED] = 0.5 * r[0] * d[S_LEFT] + 0.5 * r[1] * d[S_RIGHT]
+            dq[Q_RATE] = (
+                -r[0] / width * d[S_LEFT]
+                + r[1] / width * d[S_RIGHT]
+                - encoder_rate[k, j] / (1.0 + p[S_TRACK]) * d[S_TRACK]
+            )
+            dq[Q_GYRO] = r[2] * d[S_GYRO] + dt[j] * d[B_GYRO]
+            dq[Q_ACC_X] = r[3] * d[S_ACC_X] + dt[j] * d[B_ACC_X]
+            dq[Q_ACC_Y] = r[4] * d[S_ACC_Y] + dt[j] * d[B_ACC_Y]
+            for i in range(5):
+                acc = 0.0
+                for c in range(5):
+                    acc += a[i, c] * error[c] + fq[i, c] * dq[c]
+                moved[i] = acc
+            for i in range(5):
+                error[i] = moved[i]
+            for i in range(3):
+                out[k, j, i] = error[i]
+    return out
 
 
 # ---------------------------------------------------------------------------- measurement rows
@@ -1555,6 +1633,7 @@ def warm_up() -> None:
         np.ones(k),
     )
     block_transition(*trajectory, f((j, 5)), f((j, 10)))
+    propagated_errors(*trajectory, f((k, 5)), f((k, 10)))
     error_state_transition(
         *trajectory,
         1e-3,

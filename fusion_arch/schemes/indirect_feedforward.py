@@ -12,8 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.jit import contiguous
 from fusion_arch.models.error_state import ErrorStateContext
-from fusion_arch.nav.error_model import N_NAV, apply_correction, step_jacobians
+from fusion_arch.nav.error_model import (
+    N_NAV,
+    apply_correction,
+    step_jacobians,
+    transition_arguments,
+)
 from fusion_arch.nav.navigation import NavTrajectory
 from fusion_arch.schemes.base import Belief, Interval, Output
 from fusion_arch.schemes.indirect import CORRECTED_COLUMNS, PARAMETER_COLUMNS, IndirectScheme
@@ -46,9 +52,26 @@ class IndirectFeedforward(IndirectScheme):
 
 
 def _propagated_pose_errors(
-    trajectory: NavTrajectory, error: np.ndarray, nominal_track_width_m: float
+    trajectory: NavTrajectory,
+    error: np.ndarray,
+    nominal_track_width_m: float,
+    compiled: bool = True,
 ) -> np.ndarray:
-    """(K, J, 3) pose part of δ_j = A_j δ_{j−1} + B_j δp from δ_0 = ``error`` (K, 15)."""
+    """(K, J, 3) pose part of δ_j = A_j δ_{j−1} + B_j δp from δ_0 = ``error`` (K, 15).
+
+    ``compiled``: one numba pass over the steps (:func:`fusion_arch.nav.compiled.
+    propagated_errors`, the step Jacobians formed and used at once; it was ≈ 40 % of this
+    scheme's time at K = 100, cProfile of ``paper_corridor`` at 10 Hz); else the numpy route
+    below through (K, J, 5, 15) step Jacobians, its reference (equal to round-off,
+    ``tests/nav/test_compiled_error_model.py``)."""
+    if compiled:
+        from fusion_arch.nav.compiled import propagated_errors  # numba: loaded on first use
+
+        return propagated_errors(
+            *transition_arguments(trajectory),
+            contiguous(error[:, :N_NAV]),
+            contiguous(error[:, PARAMETER_COLUMNS]),
+        )
     jacobians = step_jacobians(trajectory, nominal_track_width_m)
     nav, drift = error[:, :N_NAV].copy(), error[:, PARAMETER_COLUMNS]
     coupling = np.einsum("kjnp,kp->kjn", jacobians.parameter_coupling, drift)
