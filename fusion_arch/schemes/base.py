@@ -581,6 +581,8 @@ class FilteringScheme(Scheme):
     compiled_loop_models: ClassVar[tuple[type, ...]] = ()
     #: (class, method names) the loop writes again: a scheme overriding one runs the Python loop
     compiled_loop_hooks: ClassVar[tuple[tuple[type, tuple[str, ...]], ...]] = ()
+    #: the compiled loop propagates the error mean itself (the feed-forward filter's)
+    compiled_loop_propagates_error_mean: ClassVar[bool] = False
 
     def _load(self) -> None:
         """Also load (or compile: ≈ 30 s once per machine, then cached on disk) the compiled
@@ -594,7 +596,8 @@ class FilteringScheme(Scheme):
     def reproduces_loop(self) -> bool:
         """The scheme's compiled loop is the Python loop's equal here: it has one, with the
         numpy backend and the sequential update, exactly the core models it computes, no pose
-        measurements, no propagated error mean, and none of :attr:`compiled_loop_hooks`
+        measurements, no propagated error mean unless the loop propagates it
+        (:attr:`compiled_loop_propagates_error_mean`), and none of :attr:`compiled_loop_hooks`
         overridden (:meth:`overrides_none_of`)."""
         return (
             self.compiled_loop_kind is not None
@@ -602,7 +605,7 @@ class FilteringScheme(Scheme):
             and self.filter_settings.sequential_update
             and not self.pose_models
             and [type(m) for m in self.core_models] == list(self.compiled_loop_models)
-            and not self.propagates_error_mean
+            and (not self.propagates_error_mean or self.compiled_loop_propagates_error_mean)
             and self.overrides_none_of(self.compiled_loop_hooks)
         )
 

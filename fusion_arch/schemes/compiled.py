@@ -61,6 +61,7 @@ from fusion_arch.nav.compiled import (
     gyro_rows,
     navigate,
     pose_advance,
+    propagated_errors,
     rate_model_rows,
     se2_retract,
     smoothed_gyro_rate,
@@ -368,6 +369,65 @@ def _block(log, a, b):
 
 
 @compiled
+def _feed_forward(
+    x,
+    start_error,
+    nav,
+    final,
+    states,
+    p,
+    trajectory,
+    increments,
+    pose_out,
+    degraded_out,
+    output_position,
+    a,
+    b,
+) -> None:
+    """``IndirectFeedforward.correct``: the navigation runs on (``nav`` ← ``final``); each step's
+    output pose is the navigation's plus the pose part of δ̂ at the block's start
+    (``start_error``) propagated to it, the update step's the navigation plus the posterior
+    ``x`` (``apply_correction``), headings wrapped."""
+    before, speed, dt_b, turn, heading_source, speed_source, ins_source = trajectory
+    encoder_speed, encoder_rate, accel_increment, raw_b, track = increments
+    runs = x.shape[0]
+    errors = propagated_errors(
+        before,
+        speed,
+        dt_b,
+        turn,
+        heading_source,
+        speed_source,
+        ins_source,
+        encoder_speed,
+        encoder_rate,
+        accel_increment,
+        raw_b,
+        p,
+        track,
+        np.ascontiguousarray(start_error[:, :_N_NAV]),
+        np.ascontiguousarray(start_error[:, _N_NAV : _N_NAV + p.shape[1]]),
+    )
+    for k in range(runs):
+        for i in range(_N_NAV):
+            nav[k, i] = final[k, i]
+        for j in range(b - a):
+            row = output_position[a + j]
+            if row >= 0:
+                for i in range(3):
+                    pose_out[k, row, i] = states[k, j, i] + errors[k, j, i]
+                pose_out[k, row, 2] = _wrap(pose_out[k, row, 2])
+                degraded_out[k, row] = (
+                    heading_source[k, j] != 0 or speed_source[k, j] != 0 or ins_source[k, j] != 0
+                )
+        row = output_position[b - 1]
+        if row >= 0:
+            for i in range(3):
+                pose_out[k, row, i] = final[k, i] + x[k, i]
+            pose_out[k, row, 2] = _wrap(pose_out[k, row, 2])
+
+
+@compiled
 def indirect_feedback_loop(
     log,
     starts,
@@ -384,11 +444,16 @@ def indirect_feedback_loop(
     records,
     time_constant_s,
     invariant,
+    feedforward,
 ):
     """Every filter interval of an ``indirect_feedback`` run (module docstring), or of an
     ``invariant_ekf`` one where ``invariant``: the right-invariant coordinates ζ = T δ with
     T = I + c e_θᵀ (``schemes.invariant_ekf``: Φ_ζ = T_f Φ T_s⁻¹, Q_ζ = T_f Q T_fᵀ,
-    H_ζ = H T_f⁻¹, the SE(2) retraction, the additive pose covariance T⁻¹ P T⁻ᵀ recorded).
+    H_ζ = H T_f⁻¹, the SE(2) retraction, the additive pose covariance T⁻¹ P T⁻ᵀ recorded), or
+    of an ``indirect_feedforward`` one where ``feedforward``: nothing fed back or reset, the
+    navigation runs on; the output is the navigation plus the error estimate of the block's
+    start propagated step by step (:func:`~fusion_arch.nav.compiled.propagated_errors`), and at
+    the update the navigation plus the posterior estimate; the parameters recorded p + δp̂.
 
     ``log`` (raw (K, T, 5), available (K, T, 3), dt, time (T,)) on the navigation grid;
     ``starts`` (M + 1,) the blocks' first steps and T; ``compass`` the log's compass samples
@@ -467,6 +532,7 @@ def indirect_feedback_loop(
         if invariant:
             c_end = _transform_column(final, n)
             _invariant_transition(phi, q, c_end, _transform_column(nav, n))
+        start_error = x.copy() if feedforward else x  # δ̂ at the block's start
         _predict(x, P, phi, q)
         # measure
         v_y, v_h, v_r, v_ok = velocity_model_rows(
@@ -543,6 +609,29 @@ def indirect_feedback_loop(
         )
         healthy &= finite_beliefs(x, P, 1e-12)
         _project(x, p, limits, hits)
+        if feedforward:
+            _feed_forward(
+                x,
+                start_error,
+                nav,
+                final,
+                states,
+                p,
+                (before, speed, dt_b, turn, heading_source, speed_source, ins_source),
+                (encoder_speed, encoder_rate, accel_increment, raw_b, track),
+                pose_out,
+                degraded_out,
+                output_position,
+                a,
+                b,
+            )
+            corrected = p.copy()
+            for k in range(runs):
+                for i in range(p.shape[1]):
+                    corrected[k, i] = p[k, i] + x[k, _N_NAV + i]
+            pose_covariance = np.ascontiguousarray(P[:, :3, :3])
+            _record(record_position[m], pose_covariance, P, corrected, _N_NAV, ok, nis, records)
+            continue
         # correct: feedback and reset (the count phases keep their estimate)
         if invariant:
             nav = se2_retract(final, x)
@@ -928,6 +1017,7 @@ def warm_up(loop: str) -> None:
             outputs,
             records,
             0.5,
+            False,
             False,
         )
     elif loop == "direct":

@@ -94,81 +94,102 @@ class IndirectFeedback(IndirectScheme):
     ) -> tuple[np.ndarray, np.ndarray]:
         """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` (feedback, or the
         right-invariant coordinates where :attr:`invariant_loop`)."""
-        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
-
-        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
-        velocity, rate, compass = self.core_models
-        noise = self.transition.noise
-        extra = belief.extra
-        (
-            belief.mean,
-            belief.covariance,
-            extra["state"],
-            extra["parameters"],
-            extra["previous_rate"],
-            healthy,
-            hits,
-            inside,
-        ) = loops.indirect_feedback_loop(
-            shared.log,
-            shared.starts,
-            shared.compass,
-            tuple(
-                contiguous(a)
-                for a in (
-                    belief.mean,
-                    belief.covariance,
-                    extra["state"],
-                    extra["parameters"],
-                    extra["previous_rate"],
-                )
-            ),
-            float(extra["nominal_track_width_m"]),
-            np.array(
-                [
-                    noise.encoder_speed_std,
-                    noise.gyro_noise_density,
-                    noise.accel_noise_density,
-                    phase_variance(self.transition.tick_length_m),
-                ],
-                dtype=np.float64,
-            ),
-            contiguous(noise.parameter_random_walk),
-            np.array(
-                [
-                    velocity.encoder_speed_std**2 - velocity.encoder_white_std**2,
-                    velocity.encoder_white_std**2,
-                    standstill_white_variance(velocity.encoder_white_std),
-                    velocity.across_variance_ratio,
-                ]
-            ),
-            np.array(
-                [
-                    rate.gyro_noise_density,
-                    rate.encoder_tick_m,
-                    rate.encoder_white_std**2,
-                    standstill_white_variance(rate.encoder_white_std),
-                ]
-            ),
-            np.array(
-                [
-                    compass.variance,
-                    shared.threshold,
-                    P.PARAMETER_INDEX["b_compass"],
-                    ERROR_STATE.index("db_compass"),
-                ],
-                dtype=np.float64,
-            ),
-            shared.limits,
-            shared.outputs,
-            shared.records,
-            LINEARISATION_RATE_TIME_CONSTANT_S,
-            self.invariant_loop,
+        return run_indirect_loop(
+            self, gating, belief, inputs, blocks, decisions, output, record, self.invariant_loop
         )
-        if not inside:
-            raise ValueError("pose queries must lie inside the nav block")
-        shared.finish(decisions)
-        return healthy, hits
+
+
+def run_indirect_loop(
+    scheme: IndirectScheme,
+    gating: CompassGate,
+    belief: Belief,
+    inputs: NavInputs,
+    blocks: Sequence[slice],
+    decisions: CompassDecisions,
+    output: Output,
+    record: Record,
+    invariant: bool,
+    feedforward: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The call of :func:`fusion_arch.schemes.compiled.indirect_feedback_loop` for an indirect
+    scheme: feedback, right-invariant coordinates (``invariant``) or feed-forward
+    (``feedforward``, :mod:`.indirect_feedforward`)."""
+    from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
+
+    shared = loops.SharedArguments.of(scheme, gating, inputs, blocks, decisions, output, record)
+    velocity, rate, compass = scheme.core_models
+    noise = scheme.transition.noise
+    extra = belief.extra
+    (
+        belief.mean,
+        belief.covariance,
+        extra["state"],
+        extra["parameters"],
+        extra["previous_rate"],
+        healthy,
+        hits,
+        inside,
+    ) = loops.indirect_feedback_loop(
+        shared.log,
+        shared.starts,
+        shared.compass,
+        tuple(
+            contiguous(a)
+            for a in (
+                belief.mean,
+                belief.covariance,
+                extra["state"],
+                extra["parameters"],
+                extra["previous_rate"],
+            )
+        ),
+        float(extra["nominal_track_width_m"]),
+        np.array(
+            [
+                noise.encoder_speed_std,
+                noise.gyro_noise_density,
+                noise.accel_noise_density,
+                phase_variance(scheme.transition.tick_length_m),
+            ],
+            dtype=np.float64,
+        ),
+        contiguous(noise.parameter_random_walk),
+        np.array(
+            [
+                velocity.encoder_speed_std**2 - velocity.encoder_white_std**2,
+                velocity.encoder_white_std**2,
+                standstill_white_variance(velocity.encoder_white_std),
+                velocity.across_variance_ratio,
+            ]
+        ),
+        np.array(
+            [
+                rate.gyro_noise_density,
+                rate.encoder_tick_m,
+                rate.encoder_white_std**2,
+                standstill_white_variance(rate.encoder_white_std),
+            ]
+        ),
+        np.array(
+            [
+                compass.variance,
+                shared.threshold,
+                P.PARAMETER_INDEX["b_compass"],
+                ERROR_STATE.index("db_compass"),
+            ],
+            dtype=np.float64,
+        ),
+        shared.limits,
+        shared.outputs,
+        shared.records,
+        LINEARISATION_RATE_TIME_CONSTANT_S,
+        invariant,
+        feedforward,
+    )
+    if not inside:
+        raise ValueError("pose queries must lie inside the nav block")
+    shared.finish(decisions)
+    return healthy, hits
 
 
 #: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.indirect_feedback_loop`

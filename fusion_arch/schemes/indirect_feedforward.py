@@ -9,11 +9,16 @@ transitions of ``nav.error_model``, noise-free), so it does not jump at each upd
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.filters.gating import CompassDecisions
+from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
-from fusion_arch.models.error_state import ErrorStateContext
+from fusion_arch.models.compass import CompassHeading
+from fusion_arch.models.error_state import ErrorStateContext, VelocityDifference, YawRateDifference
 from fusion_arch.nav.error_model import (
     N_NAV,
     apply_correction,
@@ -21,7 +26,8 @@ from fusion_arch.nav.error_model import (
     transition_arguments,
 )
 from fusion_arch.nav.navigation import NavTrajectory
-from fusion_arch.schemes.base import Belief, Interval, Output
+from fusion_arch.nav.preintegration import NavInputs
+from fusion_arch.schemes.base import Belief, FilteringScheme, Interval, Output, Record
 from fusion_arch.schemes.indirect import CORRECTED_COLUMNS, PARAMETER_COLUMNS, IndirectScheme
 
 
@@ -29,6 +35,27 @@ class IndirectFeedforward(IndirectScheme):
     """Error-state KF whose estimate is added to the uncorrected navigation output."""
 
     propagates_error_mean = True
+    compiled_loop_kind = "indirect"
+    compiled_loop_models = (VelocityDifference, YawRateDifference, CompassHeading)
+    #: the compiled loop propagates δ̂ itself (x ← Φ x, the output's per-step errors)
+    compiled_loop_propagates_error_mean = True
+
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` in feed-forward mode."""
+        from fusion_arch.schemes.indirect_feedback import run_indirect_loop
+
+        return run_indirect_loop(
+            self, gating, belief, inputs, blocks, decisions, output, record, False, True
+        )
 
     def correct(
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
@@ -80,3 +107,21 @@ def _propagated_pose_errors(
         nav = np.einsum("kij,kj->ki", jacobians.nav_transition[:, j], nav) + coupling[:, j]
         out[:, j] = nav[:, :3]
     return out
+
+
+#: (class, hooks) whose code the compiled loop writes again (as for ``IndirectFeedback``)
+IndirectFeedforward.compiled_loop_hooks = (
+    (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
+    (IndirectFeedforward, ("correct", "output_parameters")),
+    (
+        FilteringScheme,
+        (
+            "plan",
+            "filter_rows",
+            "output_pose_covariance",
+            "_update",
+            "_gauss_markov_step",
+            "finish",
+        ),
+    ),
+)

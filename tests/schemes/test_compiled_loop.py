@@ -47,13 +47,14 @@ def _scheme(
 
 
 #: the schemes with a compiled loop
-COMPILED = ("indirect_feedback", "direct_filter", "invariant_ekf")
+COMPILED = ("indirect_feedback", "direct_filter", "invariant_ekf", "indirect_feedforward")
 
 
 def _assert_same_estimate(log, name: str, **options) -> None:
     reference = _scheme(name, False, **options)
     compiled = _scheme(name, True, **options)
     assert compiled.compiled_loop(compiled.gating) is not None
+    compiled.prepare()  # the loop's warm-up call (its own argument list) runs too
     expected, actual = reference.run(log), compiled.run(log)
     for field in ARRAYS:
         np.testing.assert_allclose(
