@@ -16,7 +16,7 @@ sequential_update: true
 #   Metrics are then computed on the kept samples.
 record_every: 1
 # compiled_loop: run the whole filtering loop as one compiled (numba) call where the scheme has
-#   one (indirect_feedback, invariant_ekf and direct_filter, with the numpy backend and the
+#   one (indirect_feedback, invariant_ekf, indirect_feedforward and direct_filter, with the numpy backend and the
 #   sequential update; see fusion_arch/schemes/compiled.py); false runs the Python loop, its
 #   reference. Same results to round-off either way.
 compiled_loop: true

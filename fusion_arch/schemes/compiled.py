@@ -1,7 +1,7 @@
 """The one filtering loop as one compiled (numba) call per log, for the schemes that have one.
 
-:func:`indirect_feedback_loop` (``indirect_feedback``, and ``invariant_ekf`` with ``invariant``)
-and :func:`direct_filter_loop` (``direct_filter``) run every filter interval of
+:func:`indirect_feedback_loop` (``indirect_feedback``, ``invariant_ekf`` with ``invariant``,
+``indirect_feedforward`` with ``feedforward``) and :func:`direct_filter_loop` (``direct_filter``) run every filter interval of
 :meth:`fusion_arch.schemes.base.FilteringScheme._estimate` — the Gauss–Markov decay,
 ``navigate``, ``predict``, the measurement models, the compass gate, the sequential update, the
 parameter projection, the correction and the records — by calling the compiled kernels the
@@ -9,7 +9,7 @@ Python loop calls one by one (:mod:`fusion_arch.nav.compiled`: ``navigate``,
 ``error_state_transition``, ``velocity_model_rows``, ``rate_model_rows``,
 ``compass_model_rows``, ``smoothed_gyro_rate``, ``direct_prediction``, ``wheel_speed_rows``,
 ``gyro_rows``, ``accelerometer_rows``, ``direct_compass_rows``, ``pose_advance``,
-``se2_retract``; :mod:`fusion_arch.filters.compiled`: ``gate_rows``, ``sequential_rows`` with
+``se2_retract``, ``propagated_errors``; :mod:`fusion_arch.filters.compiled`: ``gate_rows``, ``sequential_rows`` with
 the NIS of ``joint_statistics`` taken from its own innovations (``sequential_rows_nis``),
 ``finite_beliefs``). Only the glue between them is written again here: the
 block slicing, the numpy backend's predict P ← sym(Φ P Φᵀ + Q) (x ← Φ x for the error state;
