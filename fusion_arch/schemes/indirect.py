@@ -200,3 +200,22 @@ def _smoothed_gyro_rate(
     turned = np.sum(np.where(available, trajectory.increments.gyro_increment, 0.0), axis=1)
     rate = np.where(span > 0, turned / np.where(span > 0, span, 1.0), previous)
     return low_pass(previous, rate, duration)
+
+
+#: (class, hooks) of the shared loop whose code the indirect schemes' compiled loop
+#: (:func:`fusion_arch.schemes.compiled.indirect_feedback_loop`) writes again; each scheme adds
+#: its own correction hooks: a scheme that overrides one of them runs the Python loop
+INDIRECT_LOOP_HOOKS: tuple[tuple[type, tuple[str, ...]], ...] = (
+    (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
+    (
+        FilteringScheme,
+        (
+            "plan",
+            "filter_rows",
+            "output_pose_covariance",
+            "_update",
+            "_gauss_markov_step",
+            "finish",
+        ),
+    ),
+)

@@ -37,13 +37,13 @@ from fusion_arch.nav.navigation import THETA
 from fusion_arch.nav.preintegration import NavInputs
 from fusion_arch.schemes.base import (
     Belief,
-    FilteringScheme,
     Interval,
     Output,
     Record,
 )
 from fusion_arch.schemes.indirect import (
     CORRECTED_COLUMNS,
+    INDIRECT_LOOP_HOOKS,
     PARAMETER_COLUMNS,
     IndirectScheme,
 )
@@ -192,20 +192,8 @@ def run_indirect_loop(
     return healthy, hits
 
 
-#: (class, hooks) whose code :func:`fusion_arch.schemes.compiled.indirect_feedback_loop`
-#: writes again: a scheme that overrides one of them runs the Python loop
+#: the shared loop's hooks and this scheme's correction, which its compiled loop writes again
 IndirectFeedback.compiled_loop_hooks = (
-    (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
+    *INDIRECT_LOOP_HOOKS,
     (IndirectFeedback, ("correct", "retract", "output_parameters")),
-    (
-        FilteringScheme,
-        (
-            "plan",
-            "filter_rows",
-            "output_pose_covariance",
-            "_update",
-            "_gauss_markov_step",
-            "finish",
-        ),
-    ),
 )

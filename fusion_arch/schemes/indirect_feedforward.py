@@ -27,8 +27,13 @@ from fusion_arch.nav.error_model import (
 )
 from fusion_arch.nav.navigation import NavTrajectory
 from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, FilteringScheme, Interval, Output, Record
-from fusion_arch.schemes.indirect import CORRECTED_COLUMNS, PARAMETER_COLUMNS, IndirectScheme
+from fusion_arch.schemes.base import Belief, Interval, Output, Record
+from fusion_arch.schemes.indirect import (
+    CORRECTED_COLUMNS,
+    INDIRECT_LOOP_HOOKS,
+    PARAMETER_COLUMNS,
+    IndirectScheme,
+)
 
 
 class IndirectFeedforward(IndirectScheme):
@@ -109,19 +114,8 @@ def _propagated_pose_errors(
     return out
 
 
-#: (class, hooks) whose code the compiled loop writes again (as for ``IndirectFeedback``)
+#: the shared loop's hooks and this scheme's correction, which its compiled loop writes again
 IndirectFeedforward.compiled_loop_hooks = (
-    (IndirectScheme, ("navigate", "predict", "error_transition", "start", "output_times")),
+    *INDIRECT_LOOP_HOOKS,
     (IndirectFeedforward, ("correct", "output_parameters")),
-    (
-        FilteringScheme,
-        (
-            "plan",
-            "filter_rows",
-            "output_pose_covariance",
-            "_update",
-            "_gauss_markov_step",
-            "finish",
-        ),
-    ),
 )
