@@ -20,6 +20,7 @@ track_width_m: 0.37559
 imu_mount_yaw_pitch_roll_deg: [0.0, 0.0, 0.0]  # /imu/data is in frame base_link
 magnetometer_mount_yaw_pitch_roll_deg: null
 compass_from_imu_orientation: false  # /imu/data carries an orientation, but nothing says it is magnetometer-aided
+initial_heading_from_imu_orientation: true  # start at the IMU orientation's yaw (its world frame, REP 145); false: at 0
 gravity_m_per_s2: 9.80665
 start_s: null
 end_s: null

@@ -21,6 +21,7 @@ track_width_m: null              # required: nominal wheel separation [m]
 imu_mount_yaw_pitch_roll_deg: [0.0, 0.0, 0.0]   # static transform base -> imu [deg]
 magnetometer_mount_yaw_pitch_roll_deg: null     # base -> magnetometer [deg]; null: the IMU's mount
 compass_from_imu_orientation: false  # true: the IMU's orientation yaw is the compass stream (an AHRS yaw, not a raw compass)
+initial_heading_from_imu_orientation: true  # start at the IMU orientation's yaw (its world frame, REP 145); false: at 0
 gravity_m_per_s2: 9.80665
 start_s: null                    # crop [s] relative to the first sensor stamp
 end_s: null

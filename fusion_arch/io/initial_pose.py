@@ -9,6 +9,9 @@ robot would know at its start:
   :func:`initial_heading_from_compass`, the first reading: an average over a window would be
   biased by any turn inside it — so that the compass, an absolute heading measurement, agrees
   with the frame the schemes estimate in;
+* otherwise, if the IMU carries an orientation (and the loader is not told otherwise): position
+  (0, 0) and the yaw of the IMU's first orientation, the world frame REP 145 gives an IMU's
+  orientation and the one a ROS estimator fusing it starts in;
 * otherwise (0, 0, 0): the log's own odometry frame, by definition.
 """
 

@@ -59,7 +59,13 @@ stamp are dropped (counts in ``meta['duplicate_stamps_dropped']``). ``start_s`` 
 streams and reference on these relative times (inclusive) without re-zeroing them.
 
 Initial pose (:mod:`fusion_arch.io.initial_pose`): from the reference if it is in the odometry
-frame; else (0, 0, compass heading at the start) with a compass; else (0, 0, 0).
+frame; else (0, 0, compass heading at the start) with a compass; else, when the IMU carries an
+orientation and ``initial_heading_from_imu_orientation`` (the default), (0, 0, the yaw of its first
+orientation): REP 145 puts an IMU's orientation in a world frame, and a ROS estimator that fuses
+it starts its odometry frame there (robot_localization with the IMU's yaw in ``imu0_config``,
+as in its own test of the Jackal bag shipped here), so the estimate and such a reference share a
+frame. Only that first reading is used: without the compass, later orientations are not read.
+Else (0, 0, 0), the log's own odometry frame.
 """
 
 from __future__ import annotations
@@ -159,10 +165,13 @@ def _imu_streams(
         "accelerometer": instant_stream(t, accel_base[:, 0:2]),
     }
     meta: dict[str, Any] = {"duplicates": duplicates}
+    world_imu = rotation_from_quaternion(rows[:, 6:10])
+    heading = yaw_of_rotation(world_imu @ rotation.T)
+    usable = (rows[:, 10] != -1.0) & np.isfinite(heading)
+    meta["initial_orientation_heading"] = (
+        float(heading[int(np.flatnonzero(usable)[0])]) if usable.any() else None
+    )
     if compass:
-        world_imu = rotation_from_quaternion(rows[:, 6:10])
-        heading = yaw_of_rotation(world_imu @ rotation.T)
-        usable = (rows[:, 10] != -1.0) & np.isfinite(heading)
         if np.count_nonzero(usable) < 2:
             raise LogError(
                 f"imu_topic={imu.topic!r} has {np.count_nonzero(usable)} message(s) with an"
@@ -315,6 +324,7 @@ def load_rosbag(
     imu_mount_yaw_pitch_roll_deg: Sequence[float] = (0.0, 0.0, 0.0),
     magnetometer_mount_yaw_pitch_roll_deg: Sequence[float] | None = None,
     compass_from_imu_orientation: bool = False,
+    initial_heading_from_imu_orientation: bool = True,
     gravity_m_per_s2: float = 9.80665,
     start_s: float | None = None,
     end_s: float | None = None,
@@ -380,6 +390,7 @@ def load_rosbag(
         "end_s": end_s,
     }
     duplicates: dict[str, int] = {}
+    orientation_heading: float | None = None
 
     t_odom, odom, duplicates["odometry"] = sorted_unique(
         samples["odometry"].stamps_ns, samples["odometry"].values, t0_ns
@@ -397,6 +408,7 @@ def load_rosbag(
         imu_streams, imu_meta = _imu_streams(samples["imu"], t0_ns, imu_rotation, compass, window)
         streams.update(imu_streams)
         duplicates["imu"] = imu_meta.pop("duplicates")
+        orientation_heading = imu_meta.pop("initial_orientation_heading")
         meta.update(imu_meta)
     if "magnetometer" in samples:
         mag = samples["magnetometer"]
@@ -414,7 +426,12 @@ def load_rosbag(
         meta.update(reference_meta)
         meta["reference_frame"] = reference.frame
     meta["duplicate_stamps_dropped"] = duplicates
-    initial_pose, meta["initial_pose_origin"] = _initial_pose(streams, reference)
+    if not initial_heading_from_imu_orientation:
+        orientation_heading = None
+    meta["initial_heading_from_imu_orientation"] = bool(initial_heading_from_imu_orientation)
+    initial_pose, meta["initial_pose_origin"] = _initial_pose(
+        streams, reference, orientation_heading
+    )
     return SensorLog(
         streams=streams,
         initial_pose=initial_pose,
@@ -502,7 +519,7 @@ def _sensor_span_s(samples: dict[str, TopicSamples], t0_ns: int) -> tuple[float,
 
 
 def _initial_pose(
-    streams: dict[str, Stream], reference: Reference | None
+    streams: dict[str, Stream], reference: Reference | None, orientation_heading: float | None
 ) -> tuple[np.ndarray, str]:
     start = float(min(s.t[0] for s in streams.values()))
     if reference is not None and reference.frame == "odometry":
@@ -512,4 +529,9 @@ def _initial_pose(
         compass = streams["compass"]
         heading = initial_heading_from_compass(compass.values[0, :, 0])
         return np.array([0.0, 0.0, heading]), "position (0, 0); heading the first compass reading"
+    if orientation_heading is not None:
+        return (
+            np.array([0.0, 0.0, orientation_heading]),
+            "position (0, 0); heading the IMU's first orientation (its world frame, REP 145)",
+        )
     return np.zeros(3), "(0, 0, 0) by definition: the log's own odometry frame"

@@ -164,8 +164,9 @@ def field_in_base(t: np.ndarray) -> np.ndarray:
     return np.stack([c * bx + s * by, -s * bx + c * by, np.full_like(theta, bz)], -1)
 
 
-def _messages(types, ros1: bool, mount: np.ndarray, magnetometer: bool):
-    """(topic, msgtype, header stamp [ns], message) in time order."""
+def _messages(types, ros1: bool, mount: np.ndarray, magnetometer: bool, orientationless: int):
+    """(topic, msgtype, header stamp [ns], message) in time order; the first ``orientationless``
+    IMU messages flag their orientation as absent (orientation_covariance[0] = −1)."""
     odom_t = np.arange(0.0, DURATION_S, 0.05)
     imu_t = 0.01 + np.arange(0.0, DURATION_S - 0.01, 0.02)
     fix_t = 0.1 + np.arange(0.0, DURATION_S - 0.1, 0.2)
@@ -190,13 +191,16 @@ def _messages(types, ros1: bool, mount: np.ndarray, magnetometer: bool):
             ),
         )
         out.append((ODOM, "nav_msgs/msg/Odometry", t, msg))
-    for t in imu_t:
+    for i, t in enumerate(imu_t):
+        orientation_covariance = np.full(9, 1e-3)
+        if i < orientationless:
+            orientation_covariance[0] = -1.0
         omega_base = np.array([0.0, 0.0, yaw_rate(t)])
         force_base = np.array([acceleration(t), speed(t) * yaw_rate(t), GRAVITY])
         msg = types["sensor_msgs/msg/Imu"](
             header=_header(types, STAMP0_NS + round(t * 1e9), "imu_link", ros1),
             orientation=_quaternion(types, _yaw(float(heading(t))) @ mount),
-            orientation_covariance=np.full(9, 1e-3),
+            orientation_covariance=orientation_covariance,
             angular_velocity=_vector(types, mount.T @ omega_base),
             angular_velocity_covariance=np.zeros(9),
             linear_acceleration=_vector(types, mount.T @ force_base),
@@ -251,6 +255,7 @@ def write_synthetic_bag(
     ros2: bool = False,
     mount_yaw_pitch_roll_deg: tuple[float, float, float] = (90.0, 0.0, 180.0),
     magnetometer: bool = False,
+    orientationless: int = 0,
 ) -> SyntheticBag:
     """Write the bag (ROS 1 ``synthetic.bag`` or ROS 2 folder ``synthetic_ros2``) into ``folder``."""
     from rosbags.rosbag1 import Writer as Writer1
@@ -258,7 +263,7 @@ def write_synthetic_bag(
 
     store = get_typestore(Stores.ROS2_HUMBLE if ros2 else Stores.ROS1_NOETIC)
     mount = mount_rotation(mount_yaw_pitch_roll_deg)
-    messages, times = _messages(store.types, not ros2, mount, magnetometer)
+    messages, times = _messages(store.types, not ros2, mount, magnetometer, orientationless)
     path = folder / ("synthetic_ros2" if ros2 else "synthetic.bag")
     writer = Writer2(path, version=9) if ros2 else Writer1(path)
     serialize = store.serialize_cdr if ros2 else store.serialize_ros1

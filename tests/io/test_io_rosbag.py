@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -29,9 +30,9 @@ EXPECTED_FAILURES: dict[str, tuple[type[Exception], str]] = {}
 
 
 @cache
-def jackal(folder: Path, **window: float) -> SensorLog:
+def jackal(folder: Path, **settings: Any) -> SensorLog:
     return load_rosbag(
-        folder / BAG, odometry_topic=ODOM, imu_topic=IMU, track_width_m=TRACK, **window
+        folder / BAG, odometry_topic=ODOM, imu_topic=IMU, track_width_m=TRACK, **settings
     )
 
 
@@ -53,8 +54,21 @@ def test_streams_are_finite_increasing_50_hz_over_61_s(log: SensorLog) -> None:
     assert log.duration == pytest.approx(61.2, abs=0.3)
     assert log.meta["t0_s"] == pytest.approx(47.58, abs=0.01)
     assert log.meta["duplicate_stamps_dropped"] == {"odometry": 0, "imu": 0}
-    np.testing.assert_array_equal(log.initial_pose, np.zeros(3))
     assert log.nominal_track_width_m == TRACK and log.reference is None
+
+
+def test_initial_heading_is_the_imu_orientation_s_first_yaw(
+    log: SensorLog, real_datasets: Path
+) -> None:
+    """/imu/data carries an orientation: the log starts in its world frame (REP 145), as
+    robot_localization's own test of this bag does (it fuses the IMU's yaw), not at heading 0."""
+    with_compass = jackal(real_datasets, compass_from_imu_orientation=True)
+    first_yaw = with_compass.streams["compass"].values[0, 0, 0]
+    assert abs(first_yaw) > 0.3  # this bag starts 21° from its IMU's world x axis
+    np.testing.assert_array_equal(log.initial_pose, [0.0, 0.0, first_yaw])
+    assert "compass" not in log.streams  # only the first orientation is read
+    at_zero = jackal(real_datasets, initial_heading_from_imu_orientation=False)
+    np.testing.assert_array_equal(at_zero.initial_pose, np.zeros(3))
 
 
 def test_encoders_reproduce_the_controller_twist(log: SensorLog, real_datasets: Path) -> None:

@@ -96,8 +96,23 @@ def test_initial_pose_takes_the_first_compass_heading(bag: SyntheticBag) -> None
     expected = heading(bag.imu_t[:1])[0]
     np.testing.assert_allclose(log.initial_pose, [0.0, 0.0, expected], atol=1e-12)
     without = load(bag, navsat_topic=FIX)
-    assert "compass" not in without.streams
-    np.testing.assert_array_equal(without.initial_pose, np.zeros(3))
+    assert "compass" not in without.streams  # the first orientation sets the frame, no more
+    np.testing.assert_allclose(without.initial_pose, [0.0, 0.0, expected], atol=1e-12)
+    assert "IMU's first orientation" in without.meta["initial_pose_origin"]
+    at_zero = load(bag, navsat_topic=FIX, initial_heading_from_imu_orientation=False)
+    np.testing.assert_array_equal(at_zero.initial_pose, np.zeros(3))
+    assert at_zero.meta["initial_heading_from_imu_orientation"] is False
+
+
+def test_initial_heading_skips_imu_messages_without_orientation(tmp_path: Path) -> None:
+    (tmp_path / "some").mkdir()
+    (tmp_path / "none").mkdir()
+    flagged = write_synthetic_bag(tmp_path / "some", orientationless=5)
+    log = load(flagged, navsat_topic=FIX)
+    np.testing.assert_allclose(log.initial_pose[2], heading(flagged.imu_t[5:6])[0], atol=1e-12)
+    assert abs(heading(flagged.imu_t[5:6])[0] - heading(flagged.imu_t[:1])[0]) > 1e-6
+    none = write_synthetic_bag(tmp_path / "none", orientationless=10**6)
+    np.testing.assert_array_equal(load(none, navsat_topic=FIX).initial_pose, np.zeros(3))
 
 
 def test_ignoring_the_mount_gives_the_imu_frame_not_the_base_frame(bag: SyntheticBag) -> None:
