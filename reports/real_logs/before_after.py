@@ -49,6 +49,11 @@ def main(matched: Path, identified: Path) -> None:
     jackal = both[both.scenario == "jackal_test2"].sort_values(["filter_rate_hz", "scheme"])
     print("## jackal_test2: final position vs robot_localization's (1.021, 3.429) m\n")
     print(
+        "Both sweeps start at the heading of the IMU's first orientation, the frame"
+        " robot_localization's EKF starts in (its test fuses that yaw;"
+        " `dataset.initial_heading_from_imu_orientation`).\n"
+    )
+    print(
         "| scheme | rate [Hz] | before: final (x, y) [m] | before: distance [m] | diverged |"
         " after: final (x, y) [m] | after: distance [m] | diverged | within 2 m |"
     )
