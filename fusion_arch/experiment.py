@@ -16,6 +16,8 @@ end the sweep exits with status 1 and one line naming the failed jobs (:mod:`fus
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import logging
 import os
 import socket
@@ -470,6 +472,23 @@ def _keys(cfg: DictConfig, components: Components) -> dict[str, Any]:
     }
 
 
+def _simulation_key(cfg: DictConfig) -> str:
+    """What determines a job's simulated log (fusion_arch.pipeline): the scenario, sensor grade,
+    faults and plausibility configs, seed, runs and first run — not the scheme, rate or tuning."""
+    parts = {
+        group: OmegaConf.to_container(node, resolve=True)
+        if isinstance(node := OmegaConf.select(cfg, group), DictConfig)
+        else node
+        for group in ("scenario", "sensors", "faults", "plausibility")
+    }
+    parts["mc"] = [
+        int(cfg.mc.seed),
+        int(cfg.mc.runs),
+        int(OmegaConf.select(cfg, "mc.first_run", default=0) or 0),
+    ]
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def _label(keys: dict[str, Any]) -> str:
     """``scheme @ rate Hz on scenario/sensors``, the job's name in its progress lines."""
     return (
@@ -534,6 +553,7 @@ def _compare(cfg: DictConfig, components: Components) -> dict[str, Any]:
             against=against,
             align=align,
             scheme_for_run=components.scheme_for_run,
+            simulation_key=_simulation_key(cfg),
         )
     for note in output.notes:
         progress(f"{label}: {note}")

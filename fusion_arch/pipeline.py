@@ -5,6 +5,14 @@ scheme → Estimate → metrics → rows. The rows of every chunk are concatenat
 table equals the one-batch table (run r of a chunk is run r of the batch, bit for bit). Chunk
 sizes come from :class:`fusion_arch.memory.ChunkPlanner`.
 
+Simulations are reused within a process: a job whose runs fit in one chunk keeps its prepared
+log (after faults and plausibility) under its ``simulation_key`` — the scenario, sensor grade,
+faults, plausibility check, seed and runs that determine it — and the next job of the same key in
+that process (a sweep's worker running scheme after scheme on one scenario) takes it instead of
+simulating again; one entry, cleared before a different simulation is made, so memory stays that
+of one job. The cached arrays are read-only, so a scheme writing into its input fails loudly
+instead of corrupting the next job's data.
+
 Cost columns (the metric registry's ``cost`` group): the scheme call of every chunk is timed with
 ``time.process_time`` — the estimate's own CPU time, never a second run of the scheme.
 ``cpu_s_per_sim_s`` (the on-robot cost of one run) is that time per simulated second in a job of
@@ -47,7 +55,13 @@ from fusion_arch.schemes.base import Scheme
 from fusion_arch.sensors.base import SensorSuite
 from fusion_arch.simulation import simulate
 
-__all__ = ["ChunkedRuns", "JobOutput", "compare_log", "compare_simulated"]
+__all__ = [
+    "ChunkedRuns",
+    "JobOutput",
+    "clear_simulation_cache",
+    "compare_log",
+    "compare_simulated",
+]
 
 log_ = logging.getLogger("fusion_arch")
 
@@ -97,15 +111,58 @@ def _modelled_flops(estimate: Estimate, log: SensorLog, rate_hz: float) -> float
     return float(scheme_flops(estimate, log, rate_hz))
 
 
-def _process_chunk(
-    acc: _Accumulator,
-    log: SensorLog,
-    scheme: Scheme,
-    faults: FaultInjection,
-    plausibility: PlausibilityCheck,
+def _prepared(
+    log: SensorLog, faults: FaultInjection, plausibility: PlausibilityCheck
+) -> tuple[SensorLog, dict[str, Any]]:
+    """The log a scheme sees: faults injected, implausible samples removed (and their counts)."""
+    return plausibility.apply(faults.apply(log))
+
+
+@dataclass
+class _SimulationCache:
+    """One prepared simulation (truth, log, removed counts) kept under its key (module doc)."""
+
+    key: str | None = None
+    truth: Truth | None = None
+    prepared: tuple[SensorLog, dict[str, Any]] | None = None
+
+    def truth_for(self, key: str | None, scenario: Scenario) -> Truth:
+        if key is not None and key == self.key and self.truth is not None:
+            return self.truth
+        self.clear()
+        truth = scenario.generate_truth()
+        if key is not None:
+            self.key, self.truth = key, truth
+        return truth
+
+    def clear(self) -> None:
+        self.key, self.truth, self.prepared = None, None, None
+
+    def store(self, key: str, prepared: tuple[SensorLog, dict[str, Any]]) -> None:
+        _read_only(prepared[0])
+        self.prepared = prepared if key == self.key else None
+
+
+def _read_only(log: SensorLog) -> None:
+    arrays = [a for stream in log.streams.values() for a in (stream.t, stream.values)]
+    for part in (log.truth, log.reference):
+        if part is not None:
+            arrays += [v for v in vars(part).values() if isinstance(v, np.ndarray)]
+    for array in arrays:
+        array.flags.writeable = False
+
+
+_SIMULATIONS = _SimulationCache()
+
+
+def clear_simulation_cache() -> None:
+    """Forget the simulation kept for the next job of the same key (module doc)."""
+    _SIMULATIONS.clear()
+
+
+def _estimate_chunk(
+    acc: _Accumulator, log: SensorLog, removed: dict[str, Any], scheme: Scheme
 ) -> None:
-    log = faults.apply(log)
-    log, removed = plausibility.apply(log)
     scheme.prepare()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     estimate = scheme.run(log)
@@ -190,7 +247,7 @@ def compare_log(
     acc = _Accumulator(
         keys=keys, rate_hz=float(keys["filter_rate_hz"]), tum_dir=tum_dir, align=align
     )
-    _process_chunk(acc, log, scheme, faults, plausibility)
+    _estimate_chunk(acc, *_prepared(log, faults, plausibility), scheme)
     return _finish(acc, log.runs, {"chunks": [log.runs]})
 
 
@@ -239,14 +296,17 @@ def compare_simulated(
     against: str = "truth",
     align: str = "auto",
     scheme_for_run: Callable[[SensorLog], Scheme] | None = None,
+    simulation_key: str | None = None,
 ) -> JobOutput:
     """Simulate and estimate runs ``first_run`` … ``first_run + runs − 1`` in chunks that fit
     ``budget_bytes``; scored against the truth, or (``against="reference"``) against the grade's
     simulated reference sensor like a recorded log's GPS, aligned as ``align`` says.
     ``scheme_for_run``: a scheme per run, built from that run's own log (``tuning=identified``:
-    every run is identified from itself, as each recorded log is); runs then go one at a time."""
+    every run is identified from itself, as each recorded log is); runs then go one at a time.
+    ``simulation_key``: what determines the simulation (module doc), None to neither keep nor
+    reuse it."""
     started = time.perf_counter()
-    truth = scenario.generate_truth()
+    truth = _SIMULATIONS.truth_for(simulation_key, scenario)
     indices = list(range(first_run, first_run + runs))
     plan = plan_runs(truth, sensors, float(keys["filter_rate_hz"]), indices, budget_bytes)
     baseline = current_rss_bytes() or 0
@@ -266,18 +326,29 @@ def compare_simulated(
     )
     simulate_s = time.perf_counter() - started
     chunked = not planner.fits_in_one_chunk()
+    keep = simulation_key if not chunked and scheme_for_run is None else None
+    reused = keep is not None and _SIMULATIONS.prepared is not None
     for chunk in planner.chunks():
         if chunked:
             progress(
                 f"runs {chunk[0]}–{chunk[-1]} of {runs} (memory budget {budget_bytes / 2**30:.2f} GiB)"
             )
         measured = reset_peak_rss()
-        t0 = time.perf_counter()
-        log = simulate(scenario, sensors, runs=chunk, seed=seed, truth=truth)
-        simulate_s += time.perf_counter() - t0
-        own = scheme if scheme_for_run is None else scheme_for_run(log)
-        _process_chunk(acc, log, own, faults, plausibility)
-        del log
+        own = scheme
+        if reused and _SIMULATIONS.prepared is not None:
+            prepared = _SIMULATIONS.prepared
+        else:
+            t0 = time.perf_counter()
+            log = simulate(scenario, sensors, runs=chunk, seed=seed, truth=truth)
+            simulate_s += time.perf_counter() - t0
+            if scheme_for_run is not None:
+                own = scheme_for_run(log)
+            prepared = _prepared(log, faults, plausibility)
+            del log
+            if keep is not None:
+                _SIMULATIONS.store(keep, prepared)
+        _estimate_chunk(acc, *prepared, own)
+        del prepared
         if chunked:
             acc.last = None  # free the chunk before the next one
         planner.observe(len(chunk), peak_rss_bytes() if measured else None)
@@ -291,4 +362,5 @@ def compare_simulated(
     }
     output = _finish(acc, runs, memory)
     output.timings["simulate_s"] = simulate_s
+    output.timings["simulation_reused"] = float(reused)
     return output

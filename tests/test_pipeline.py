@@ -114,3 +114,30 @@ def test_chunk_planner_uses_measured_memory_after_the_first_chunk() -> None:
     second = next(chunks)
     assert len(second) == int(800 / (1.15 * 50))
     assert estimated_bytes_per_run(10, 1, 100) == 200 * 10 + 500 + 32 * 100
+
+
+def test_a_process_reuses_the_simulation_of_its_previous_job(tmp_path: Path) -> None:
+    """A sweep worker runs scheme after scheme on one simulation: the second job takes the first
+    one's prepared log (read-only) and its table equals a freshly simulated job's; a different
+    seed is a different simulation."""
+    from fusion_arch.pipeline import clear_simulation_cache
+
+    def job(name: str, *extra: str) -> tuple[dict, float]:
+        out = tmp_path / name
+        result = _run(["mc.runs=3", "filter.rate_hz=5", f"output.dir={out}", *extra])
+        meta = json.loads((out / "meta.json").read_text())
+        return result, meta["timings"]["simulation_reused"]
+
+    clear_simulation_cache()
+    _, first = job("first", "scheme=indirect_feedback")
+    reused, second = job("reused", "scheme=direct_filter")
+    clear_simulation_cache()
+    fresh, third = job("fresh", "scheme=direct_filter")
+    assert (first, second, third) == (0.0, 1.0, 0.0)
+    pd.testing.assert_frame_equal(
+        reused["results"].drop(columns=TIMING), fresh["results"].drop(columns=TIMING)
+    )
+    with pytest.raises(ValueError, match="read-only"):
+        reused["log"].streams["gyro"].values[0, 0, 0] = 0.0
+    _, other_seed = job("seed", "scheme=direct_filter", "mc.seed=7")
+    assert other_seed == 0.0
