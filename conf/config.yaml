@@ -25,6 +25,8 @@ defaults:
   - experiment: null
   # every job logs into its own folder (job.log), whatever the launcher
   - override hydra/job_logging: fusion_arch
+  # Hydra's basic sweeper, validating each swept value once before launching, not every job
+  - override hydra/sweeper: fusion_arch
 
 # What the job does.
 #   compare (default): simulate K = mc.runs runs, run the scheme, score it, and write

@@ -68,6 +68,7 @@ from fusion_arch.sensors.base import SensorSuite
 from fusion_arch.simulation import simulate
 from fusion_arch.sweep import SweepIncomplete, clear_job, config_hash, is_complete, write_error
 from fusion_arch.tuning import Tuning, TuningChoice, save_tuning, tuning_document
+from hydra_plugins.fusion_arch_sweeper import register as register_sweeper
 
 __all__ = [
     "TASKS",
@@ -763,6 +764,7 @@ def main() -> None:
         os.environ[MAIN_PID_VARIABLE] = str(os.getpid())
         os.environ[MAIN_HOST_VARIABLE] = socket.gethostname()
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises; this function reports
+    register_sweeper()  # an editable install hides it from Hydra's plugin scan
     try:
         _hydra_entry()
     except SweepIncomplete as exc:

@@ -97,12 +97,13 @@ def sweep_jobs(config: DictConfig) -> list[list[str]] | None:
     """Every job's overrides, in job-number order, as Hydra's basic sweeper will launch them.
 
     ``glob(…)`` sweeps (``scheme: glob(*)`` in the studies) are expanded with the running Hydra's
-    config loader, as the sweeper expands them. None when the sweeper is not the basic one or the
-    overrides cannot be parsed: the sweep then has no job list and the report counts only the
-    folders.
+    config loader, as the sweeper expands them. None when the sweeper is neither the basic one
+    nor the project's (``hydra_plugins.fusion_arch_sweeper``, the basic one validating less: the
+    same jobs in the same order) or the overrides cannot be parsed: the sweep then has no job list
+    and the report counts only the folders.
     """
     sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
-    if sweeper and not str(sweeper).endswith("BasicSweeper"):
+    if sweeper and not str(sweeper).endswith(("BasicSweeper", "FusionArchSweeper")):
         return None
     try:
         from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
