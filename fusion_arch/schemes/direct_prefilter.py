@@ -45,7 +45,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -337,11 +337,9 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         """Advance the dead-reckoning heading, fuse the two filters' outputs, move the position."""
         dt = context.readings.duration
         k = belief.mean.shape[0]
-        advance = np.broadcast_to(np.eye(PREFILTER_STATE.size), (k, N, N)).copy()
-        advance[:, TD, :] = 0.0
-        advance[:, TD, TDS], advance[:, TD, W] = 1.0, dt
-        mean = np.einsum("kij,kj->ki", advance, belief.mean)
-        covariance = advance @ belief.covariance @ np.swapaxes(advance, 1, 2)
+        step = np.broadcast_to(np.asarray(dt, dtype=np.float64), (k,))
+        # θ_D ← θ_D,s + ω ΔT: A = I but for row θ_D, so A P Aᵀ is one row and one column operation
+        mean, covariance = _linear_map(belief.mean, belief.covariance, TD, {TDS: 1.0, W: step})
         previous = belief.extra["weights"]
         weights = np.stack(
             [
@@ -354,17 +352,18 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         heading_end = _fused(mean, weights[:, 0], TD, TI)
         speed = _fused(mean, weights[:, 1], V, VI)
         distance, turn = speed * dt, heading_end - heading_start
-        move = np.broadcast_to(np.eye(N), (k, N, N)).copy()
         d_dist, d_heading, d_turn = arc_displacement_jacobian(distance, heading_start, turn)
+        # the position's Jacobian: I but for rows x, y, each with these six columns
+        move = {}
         for column, weight in ((V, weights[:, 1]), (VI, 1.0 - weights[:, 1])):
-            move[:, :2, column] = d_dist * (dt * weight)[:, None]
+            move[column] = d_dist * (dt * weight)[:, None]
         for column, weight in ((TDS, previous[:, 0]), (TIS, 1.0 - previous[:, 0])):
-            move[:, :2, column] = (d_heading - d_turn) * weight[:, None]
+            move[column] = (d_heading - d_turn) * weight[:, None]
         for column, weight in ((TD, weights[:, 0]), (TI, 1.0 - weights[:, 0])):
-            move[:, :2, column] = d_turn * weight[:, None]
+            move[column] = d_turn * weight[:, None]
         mean[:, :2] += arc_displacement(distance, heading_start, turn)
         belief.mean = mean
-        belief.covariance = move @ covariance @ np.swapaxes(move, 1, 2)
+        belief.covariance = _position_step_covariance(covariance, move)
         belief.extra["weights"] = weights
         readings = context.readings
         output.pose[:, interval.index] = np.stack(
@@ -394,6 +393,37 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
             parameters[:, PARAMETER_INDEX[name]] = belief.mean[:, column]
             variances[:, PARAMETER_INDEX[name]] = belief.covariance[:, column, column]
         return parameters, variances
+
+
+def _linear_map(
+    mean: np.ndarray, covariance: np.ndarray, row: int, coefficients: dict[int, Any]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(A x, A P Aᵀ) for A = I but row ``row`` = Σ_c a_c e_cᵀ (``coefficients`` c → a_c, scalars
+    or (K,)): a row operation on P, then the same column operation — the dense product without
+    its N³ work (equal to round-off: the dense sums only add exact zeros)."""
+    k = mean.shape[0]
+    a = {c: np.broadcast_to(np.asarray(v, dtype=np.float64), (k,)) for c, v in coefficients.items()}
+    mean = mean.copy()
+    mean[:, row] = sum(a[c] * mean[:, c] for c in a)
+    rows = covariance.copy()
+    rows[:, row, :] = sum(a[c][:, None] * covariance[:, c, :] for c in a)
+    out = rows.copy()
+    out[:, :, row] = sum(a[c][:, None] * rows[:, :, c] for c in a)
+    return mean, out
+
+
+def _position_step_covariance(covariance: np.ndarray, move: dict[int, np.ndarray]) -> np.ndarray:
+    """M P Mᵀ for the position step's Jacobian M = I + m on rows x, y (``move``: column c →
+    (K, 2) column c of m): (I + m) P (I + m)ᵀ as two thin products, rows then columns, instead of
+    two N³ ones (equal to round-off)."""
+    k, n = covariance.shape[:2]
+    m = np.zeros((k, 2, n))
+    for column, coefficients in move.items():
+        m[:, :, column] = coefficients
+    out = covariance.copy()
+    out[:, X : Y + 1, :] += m @ covariance
+    out[:, :, X : Y + 1] += out @ np.swapaxes(m, 1, 2)
+    return out
 
 
 def _weight(covariance: np.ndarray, first: int, second: int) -> np.ndarray:
