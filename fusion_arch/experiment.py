@@ -59,7 +59,7 @@ from fusion_arch.log import SensorLog, SensorLogError
 from fusion_arch.memory import GIB, default_budget_bytes, estimated_bytes_per_run
 from fusion_arch.metrics.alignment import ALIGN_METHODS
 from fusion_arch.paths import CONFIG_PATH, register_resolvers
-from fusion_arch.pipeline import JobOutput, compare_log, compare_simulated
+from fusion_arch.pipeline import JobOutput, clear_simulation_cache, compare_log, compare_simulated
 from fusion_arch.plausibility import PlausibilityCheck
 from fusion_arch.results import git_revision, package_versions, write_job
 from fusion_arch.scenarios.base import Scenario
@@ -240,6 +240,7 @@ def instantiate_components(cfg: DictConfig) -> Components:
 def _identification_log(cfg: DictConfig, scenario: Scenario, sensors: SensorSuite) -> SensorLog:
     """``tuning=identified`` on a simulation: run 0 as a user would have recorded it (the
     components' scheme and tuning; the job identifies every run from itself, ``scheme_for_run``)."""
+    clear_simulation_cache()  # such a job keeps no simulation: free the previous job's
     return _as_recorded(simulate(scenario, sensors, runs=[0], seed=int(cfg.mc.seed)))
 
 
@@ -371,6 +372,8 @@ def _is_bag_reader_error(exc: BaseException) -> bool:
 def run(cfg: DictConfig) -> dict[str, Any]:
     """Run one job of a composed config; return what it produced (written as in results.py)."""
     check_config(cfg)
+    if cfg.task != "compare" or OmegaConf.select(cfg, "dataset") is not None:
+        clear_simulation_cache()  # only a simulated compare job reuses the previous simulation
     components = instantiate_components(cfg)
     if cfg.task == "simulate":
         return _simulate_task(cfg, components)

@@ -9,9 +9,10 @@ Simulations are reused within a process: a job whose runs fit in one chunk keeps
 log (after faults and plausibility) under its ``simulation_key`` — the scenario, sensor grade,
 faults, plausibility check, seed and runs that determine it — and the next job of the same key in
 that process (a sweep's worker running scheme after scheme on one scenario) takes it instead of
-simulating again; one entry, cleared before a different simulation is made, so memory stays that
-of one job. The cached arrays are read-only, so a scheme writing into its input fails loudly
-instead of corrupting the next job's data.
+simulating again; one entry, cleared before a different simulation is made and dropped by a job
+that will not reuse it (one run in chunks, runs identified one by one, a recorded log, another
+task), so memory stays that of one job. The kept arrays are read-only, so a scheme writing into
+its input fails loudly instead of corrupting the next job's data.
 
 Cost columns (the metric registry's ``cost`` group): the scheme call of every chunk is timed with
 ``time.process_time`` — the estimate's own CPU time, never a second run of the scheme.
@@ -139,17 +140,23 @@ class _SimulationCache:
         self.key, self.truth, self.prepared = None, None, None
 
     def store(self, key: str, prepared: tuple[SensorLog, dict[str, Any]]) -> None:
-        _read_only(prepared[0])
+        _read_only(*prepared)
         self.prepared = prepared if key == self.key else None
 
 
-def _read_only(log: SensorLog) -> None:
-    arrays = [a for stream in log.streams.values() for a in (stream.t, stream.values)]
+def _read_only(log: SensorLog, removed: dict[str, Any]) -> None:
+    """Freeze every array a kept simulation holds, so that no consumer can change it."""
+    values: list[Any] = [log.initial_pose, *removed.values()]
+    values += [a for stream in log.streams.values() for a in (stream.t, stream.values)]
     for part in (log.truth, log.reference):
         if part is not None:
-            arrays += [v for v in vars(part).values() if isinstance(v, np.ndarray)]
-    for array in arrays:
-        array.flags.writeable = False
+            values += list(vars(part).values())
+    while values:
+        value = values.pop()
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+        elif isinstance(value, dict):
+            values += list(value.values())
 
 
 _SIMULATIONS = _SimulationCache()
@@ -327,6 +334,8 @@ def compare_simulated(
     simulate_s = time.perf_counter() - started
     chunked = not planner.fits_in_one_chunk()
     keep = simulation_key if not chunked and scheme_for_run is None else None
+    if keep is None:
+        _SIMULATIONS.prepared = None  # not this job's to reuse: free it before the chunks
     reused = keep is not None and _SIMULATIONS.prepared is not None
     for chunk in planner.chunks():
         if chunked:

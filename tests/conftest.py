@@ -26,3 +26,14 @@ def repo_root() -> Path:
 def real_datasets() -> Path:
     """The folder of the shipped real logs (one sub-folder per log, each with its license)."""
     return data_root() / "real"
+
+
+@pytest.fixture(autouse=True)
+def _no_kept_simulation():
+    """Every test starts and ends without a kept simulation (fusion_arch.pipeline), so that no
+    test reuses another's log."""
+    from fusion_arch.pipeline import clear_simulation_cache
+
+    clear_simulation_cache()
+    yield
+    clear_simulation_cache()

@@ -141,3 +141,9 @@ def test_a_process_reuses_the_simulation_of_its_previous_job(tmp_path: Path) -> 
         reused["log"].streams["gyro"].values[0, 0, 0] = 0.0
     _, other_seed = job("seed", "scheme=direct_filter", "mc.seed=7")
     assert other_seed == 0.0
+    # a job of the same simulation that runs in chunks neither reuses nor keeps it
+    from fusion_arch import pipeline
+
+    assert pipeline._SIMULATIONS.prepared is not None
+    _, chunked = job("chunked", "scheme=direct_filter", "mc.seed=7", "job.memory_budget_gb=0.01")
+    assert chunked == 0.0 and pipeline._SIMULATIONS.prepared is None

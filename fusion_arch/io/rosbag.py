@@ -168,8 +168,9 @@ def _imu_streams(
     world_imu = rotation_from_quaternion(rows[:, 6:10])
     heading = yaw_of_rotation(world_imu @ rotation.T)
     usable = (rows[:, 10] != -1.0) & np.isfinite(heading)
-    meta["initial_orientation_heading"] = (
-        float(heading[int(np.flatnonzero(usable)[0])]) if usable.any() else None
+    first = int(np.flatnonzero(usable)[0]) if usable.any() else None
+    meta["initial_orientation"] = (
+        None if first is None else (float(heading[first]), float(t[first]))
     )
     if compass:
         if np.count_nonzero(usable) < 2:
@@ -390,7 +391,7 @@ def load_rosbag(
         "end_s": end_s,
     }
     duplicates: dict[str, int] = {}
-    orientation_heading: float | None = None
+    orientation: tuple[float, float] | None = None  # (yaw [rad], its time [s]) of the first
 
     t_odom, odom, duplicates["odometry"] = sorted_unique(
         samples["odometry"].stamps_ns, samples["odometry"].values, t0_ns
@@ -408,7 +409,7 @@ def load_rosbag(
         imu_streams, imu_meta = _imu_streams(samples["imu"], t0_ns, imu_rotation, compass, window)
         streams.update(imu_streams)
         duplicates["imu"] = imu_meta.pop("duplicates")
-        orientation_heading = imu_meta.pop("initial_orientation_heading")
+        orientation = imu_meta.pop("initial_orientation")
         meta.update(imu_meta)
     if "magnetometer" in samples:
         mag = samples["magnetometer"]
@@ -427,11 +428,13 @@ def load_rosbag(
         meta["reference_frame"] = reference.frame
     meta["duplicate_stamps_dropped"] = duplicates
     if not initial_heading_from_imu_orientation:
-        orientation_heading = None
+        orientation = None
     meta["initial_heading_from_imu_orientation"] = bool(initial_heading_from_imu_orientation)
     initial_pose, meta["initial_pose_origin"] = _initial_pose(
-        streams, reference, orientation_heading
+        streams, reference, None if orientation is None else orientation[0]
     )
+    if orientation is not None and "IMU's first orientation" in meta["initial_pose_origin"]:
+        meta["initial_heading_time_s"] = orientation[1]  # may be after the log's first stamp
     return SensorLog(
         streams=streams,
         initial_pose=initial_pose,

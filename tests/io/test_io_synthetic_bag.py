@@ -111,6 +111,7 @@ def test_initial_heading_skips_imu_messages_without_orientation(tmp_path: Path) 
     log = load(flagged, navsat_topic=FIX)
     np.testing.assert_allclose(log.initial_pose[2], heading(flagged.imu_t[5:6])[0], atol=1e-12)
     assert abs(heading(flagged.imu_t[5:6])[0] - heading(flagged.imu_t[:1])[0]) > 1e-6
+    assert log.meta["initial_heading_time_s"] == pytest.approx(flagged.imu_t[5], abs=1e-9)
     none = write_synthetic_bag(tmp_path / "none", orientationless=10**6)
     np.testing.assert_array_equal(load(none, navsat_topic=FIX).initial_pose, np.zeros(3))
 
