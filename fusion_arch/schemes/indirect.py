@@ -29,6 +29,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
@@ -45,7 +46,14 @@ from fusion_arch.models.error_state import (
 from fusion_arch.nav.error_model import ErrorStateNoise
 from fusion_arch.nav.navigation import NavTrajectory, initial_state, propagate
 from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, FilteringScheme, FilterSettings, Interval, Output
+from fusion_arch.schemes.base import (
+    Belief,
+    FilteringScheme,
+    FilterSettings,
+    Interval,
+    Output,
+    Record,
+)
 from fusion_arch.tuning import Tuning
 
 #: columns of the parameter errors in the error state (PARAMETER_NAMES order)
@@ -66,6 +74,8 @@ class IndirectScheme(FilteringScheme):
         "compass",
         "magnetometer",
     )
+    #: the compiled loop works in the right-invariant coordinates (``invariant_ekf``)
+    invariant_loop: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -171,6 +181,36 @@ class IndirectScheme(FilteringScheme):
 
     def parameter_variances(self, belief: Belief) -> np.ndarray:
         return np.diagonal(belief.covariance, axis1=1, axis2=2)[:, PARAMETER_COLUMNS]
+
+    # ------------------------------------------------------------ the compiled loop
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop`: feedback, in the
+        right-invariant coordinates where :attr:`invariant_loop`, or feed-forward where the
+        scheme propagates its error mean (:attr:`propagates_error_mean`) instead of feeding it
+        back."""
+        from fusion_arch.schemes.indirect_feedback import run_indirect_loop
+
+        return run_indirect_loop(
+            self,
+            gating,
+            belief,
+            inputs,
+            blocks,
+            decisions,
+            output,
+            record,
+            self.invariant_loop,
+            self.propagates_error_mean,
+        )
 
 
 def _smoothed_gyro_rate(

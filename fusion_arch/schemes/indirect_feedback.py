@@ -15,7 +15,6 @@ reading halved, now clipped and counted in ``parameter_bound_hits``).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar
 
 import numpy as np
 
@@ -56,8 +55,6 @@ class IndirectFeedback(IndirectScheme):
 
     compiled_loop_kind = "indirect"
     compiled_loop_models = (VelocityDifference, YawRateDifference, CompassHeading)
-    #: the compiled loop works in the right-invariant coordinates (``invariant_ekf``)
-    invariant_loop: ClassVar[bool] = False
 
     def correct(
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
@@ -80,23 +77,6 @@ class IndirectFeedback(IndirectScheme):
 
     def output_parameters(self, belief: Belief) -> tuple[np.ndarray, np.ndarray]:
         return belief.extra["parameters"], self.parameter_variances(belief)
-
-    # ------------------------------------------------------------ the compiled loop
-    def _compiled_run(
-        self,
-        gating: CompassGate,
-        belief: Belief,
-        inputs: NavInputs,
-        blocks: Sequence[slice],
-        decisions: CompassDecisions,
-        output: Output,
-        record: Record,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` (feedback, or the
-        right-invariant coordinates where :attr:`invariant_loop`)."""
-        return run_indirect_loop(
-            self, gating, belief, inputs, blocks, decisions, output, record, self.invariant_loop
-        )
 
 
 def run_indirect_loop(

@@ -9,13 +9,9 @@ transitions of ``nav.error_model``, noise-free), so it does not jump at each upd
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
-from fusion_arch.filters.gating import CompassDecisions
-from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.models.compass import CompassHeading
 from fusion_arch.models.error_state import ErrorStateContext, VelocityDifference, YawRateDifference
@@ -26,8 +22,7 @@ from fusion_arch.nav.error_model import (
     transition_arguments,
 )
 from fusion_arch.nav.navigation import NavTrajectory
-from fusion_arch.nav.preintegration import NavInputs
-from fusion_arch.schemes.base import Belief, Interval, Output, Record
+from fusion_arch.schemes.base import Belief, Interval, Output
 from fusion_arch.schemes.indirect import (
     CORRECTED_COLUMNS,
     INDIRECT_LOOP_HOOKS,
@@ -44,23 +39,6 @@ class IndirectFeedforward(IndirectScheme):
     compiled_loop_models = (VelocityDifference, YawRateDifference, CompassHeading)
     #: the compiled loop propagates δ̂ itself (x ← Φ x, the output's per-step errors)
     compiled_loop_propagates_error_mean = True
-
-    def _compiled_run(
-        self,
-        gating: CompassGate,
-        belief: Belief,
-        inputs: NavInputs,
-        blocks: Sequence[slice],
-        decisions: CompassDecisions,
-        output: Output,
-        record: Record,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop` in feed-forward mode."""
-        from fusion_arch.schemes.indirect_feedback import run_indirect_loop
-
-        return run_indirect_loop(
-            self, gating, belief, inputs, blocks, decisions, output, record, False, True
-        )
 
     def correct(
         self, belief: Belief, interval: Interval, context: ErrorStateContext, output: Output
