@@ -11,6 +11,27 @@ from pathlib import Path
 from hydra_plugins.fusion_arch_sweeper import covering_jobs
 
 
+def _sweep(folder: Path, schemes: str) -> subprocess.CompletedProcess[str]:
+    """``fusion-arch -m`` over ``schemes`` × two rates, one run each, on the basic launcher."""
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fusion_arch",
+            "-m",
+            schemes,
+            "filter.rate_hz=1,2",
+            "mc.runs=1",
+            "hydra/launcher=basic",
+            f"hydra.sweep.dir={folder}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+
+
 def test_covering_jobs_compose_every_override_once_in_batch_order() -> None:
     schemes = [f"scheme={s}" for s in "abcdefgh"]
     rates = [f"filter.rate_hz={r}" for r in (1, 2, 5, 10, 20, 50, 100)]
@@ -27,23 +48,7 @@ def test_a_bad_value_in_a_sweep_fails_before_any_job_starts(tmp_path: Path) -> N
     """The bad value sits in the sweep's last job; the covering validation composes it before
     launching, so no job folder is made and the command says what is wrong in one line."""
     folder = tmp_path / "sweep"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fusion_arch",
-            "-m",
-            "scheme=dead_reckoning,kalman_magic",
-            "filter.rate_hz=1,2",
-            "mc.runs=1",
-            "hydra/launcher=basic",
-            f"hydra.sweep.dir={folder}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    done = _sweep(folder, "scheme=dead_reckoning,kalman_magic")
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
     assert lines == [
@@ -58,23 +63,7 @@ def test_the_study_runs_with_the_plugin_sweeper(tmp_path: Path) -> None:
     """A real sweep goes through FusionArchSweeper (the default of conf/config.yaml) and runs
     every job of the grid."""
     folder = tmp_path / "grid"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fusion_arch",
-            "-m",
-            "scheme=dead_reckoning,gyrodometry",
-            "filter.rate_hz=1,2",
-            "mc.runs=1",
-            "hydra/launcher=basic",
-            f"hydra.sweep.dir={folder}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    done = _sweep(folder, "scheme=dead_reckoning,gyrodometry")
     assert done.returncode == 0, done.stderr
     assert len(list(folder.glob("*/results.parquet"))) == 4
     multirun = (folder / "multirun.yaml").read_text()

@@ -433,7 +433,7 @@ def load_rosbag(
     initial_pose, meta["initial_pose_origin"] = _initial_pose(
         streams, reference, None if orientation is None else orientation[0]
     )
-    if orientation is not None and "IMU's first orientation" in meta["initial_pose_origin"]:
+    if orientation is not None and meta["initial_pose_origin"] == _ORIENTATION_ORIGIN:
         meta["initial_heading_time_s"] = orientation[1]  # may be after the log's first stamp
     return SensorLog(
         streams=streams,
@@ -521,6 +521,12 @@ def _sensor_span_s(samples: dict[str, TopicSamples], t0_ns: int) -> tuple[float,
     return (first - t0_ns) * 1e-9, (last - t0_ns) * 1e-9
 
 
+#: ``meta["initial_pose_origin"]`` of a log started at the IMU's first orientation
+_ORIENTATION_ORIGIN = (
+    "position (0, 0); heading the IMU's first orientation (its world frame, REP 145)"
+)
+
+
 def _initial_pose(
     streams: dict[str, Stream], reference: Reference | None, orientation_heading: float | None
 ) -> tuple[np.ndarray, str]:
@@ -533,8 +539,5 @@ def _initial_pose(
         heading = initial_heading_from_compass(compass.values[0, :, 0])
         return np.array([0.0, 0.0, heading]), "position (0, 0); heading the first compass reading"
     if orientation_heading is not None:
-        return (
-            np.array([0.0, 0.0, orientation_heading]),
-            "position (0, 0); heading the IMU's first orientation (its world frame, REP 145)",
-        )
+        return np.array([0.0, 0.0, orientation_heading]), _ORIENTATION_ORIGIN
     return np.zeros(3), "(0, 0, 0) by definition: the log's own odometry frame"
