@@ -11,6 +11,7 @@ writes "t x y z qx qy qz qw" files into ``trajectories/`` for evo.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
@@ -98,13 +99,20 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
 
 
 def package_versions() -> dict[str, str]:
+    """The versions of Python and :data:`PACKAGES` this process runs (looked up once per process:
+    reading the installed metadata took ≈ 15 ms per job of a sweep)."""
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> tuple[tuple[str, str], ...]:
     versions = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
-    return versions
+    return tuple(versions.items())
 
 
 def git_revision(repo: Path | None = None) -> str | None:

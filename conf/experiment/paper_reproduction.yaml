@@ -1,7 +1,7 @@
 # @package _global_
 # The paper's experiment (Nasir & Roth 2012 §5): every scheme on paper_corridor with the 2012-era
 # sensor set and the field-strength compass gate, at filter rates from 1 Hz to the 100 Hz sensor
-# rate. Every scheme (7) × 7 rates = 49 jobs of mc.runs Monte Carlo runs each.
+# rate. Every scheme (8 in conf/scheme) × 7 rates = 56 jobs of mc.runs Monte Carlo runs each.
 #   fusion-arch -m experiment=paper_reproduction mc.runs=20 hydra.sweep.dir=multirun/paper
 #   fusion-arch-report multirun/paper --out reports/paper_reproduction
 defaults:

@@ -6,8 +6,9 @@
 # sequential_update: process the (independent) scalar measurements one at a time. On by default:
 #   it equals the joint update in exact arithmetic, and stays accurate when some readings are far
 #   more precise than the prior (ideal grade, direct filter at 1 Hz: the joint innovation covariance
-#   reaches a condition number of ~6e13 and the joint update loses 0.04° of heading, 2° with
-#   smaller noise floors; see tests/schemes/test_scheme_backends.py).
+#   reaches a condition number of ~6e13; a joint update that inverts it, filterpy's, loses 0.03° of
+#   heading, while the numpy backend's joint update, which solves by elimination, keeps it like
+#   the sequential one; see tests/schemes/test_scheme_backends.py).
 rate_hz: 10.0
 backend: numpy
 sequential_update: true

@@ -1,5 +1,5 @@
 """Compiled (numba) loops of the numpy backend: the sequential update's joint innovation
-statistics and its scalar-by-scalar rows.
+statistics and its scalar-by-scalar rows, and the joint update (:func:`joint_update`).
 
 Joint statistics (:func:`joint_statistics`): S = H P Hᵀ + R and NIS = yᵀ S⁻¹ y of every run, from
 the prior, with S⁻¹ y by Gaussian elimination with partial pivoting (m ≤ a few rows) — what the
@@ -47,6 +47,7 @@ __all__ = [
     "finite_beliefs",
     "gate_rows",
     "joint_statistics",
+    "joint_update",
     "repeated_while_turning",
     "rows_arguments",
     "sequential_rows",
@@ -244,6 +245,122 @@ def joint_statistics(
 
 
 @compiled
+def joint_update(
+    x_prior: np.ndarray,
+    P_prior: np.ndarray,
+    y: np.ndarray,
+    H: np.ndarray,
+    R: np.ndarray,
+    consider: np.ndarray,
+    gated: bool,
+    threshold: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x (K, n), P (K, n, n), S (K, m, m), NIS (K,), accepted (K,)) of the joint update of
+    every run: the numpy backend's joint kernel (Simon 2006 §5.1, Joseph form) run by run.
+
+    ``y`` (K, m) the innovation z − h, ``H`` (K, m, n), ``R`` (K, m, m), ``consider`` (n,) bool
+    the Schmidt consider states (their gain rows zero: Simon 2006 §7.5). S = H P Hᵀ + R;
+    S⁻¹ [H P | y] by Gaussian elimination with partial pivoting, so Kᵀ = S⁻¹ H P and
+    NIS = yᵀ S⁻¹ y; x ← x + K y, A = P − K (H P), P ← sym(A − (A Hᵀ) Kᵀ + K R Kᵀ). Where
+    ``gated``, a run whose NIS is not ≤ ``threshold`` (a NaN NIS included) keeps its prior."""
+    runs, n = x_prior.shape
+    m = y.shape[1]
+    x_out = x_prior.copy()
+    P_out = P_prior.copy()
+    S_out = np.empty((runs, m, m))
+    nis = np.empty(runs)
+    accepted = np.ones(runs, dtype=np.bool_)
+    HP = np.empty((m, n))
+    A = np.empty((m, m))
+    X = np.empty((m, n + 1))
+    gain_t = np.empty((m, n))  # Kᵀ, row by row (every inner loop below runs along a row)
+    AH = np.empty((n, m))
+    post = np.empty((n, n))
+    for k in range(runs):
+        P, h = P_prior[k], H[k]
+        for r in range(m):  # H P over H's non-zero entries
+            HP[r, :] = 0.0
+            for c in range(n):
+                value = h[r, c]
+                if value != 0.0:
+                    for j in range(n):
+                        HP[r, j] += value * P[c, j]
+            X[r, :n] = HP[r]
+            X[r, n] = y[k, r]
+        for r in range(m):
+            for c in range(m):
+                acc = 0.0
+                for j in range(n):
+                    acc += HP[r, j] * h[c, j]
+                S_out[k, r, c] = acc + R[k, r, c]
+                A[r, c] = S_out[k, r, c]
+        for c in range(m):  # forward elimination with partial pivoting on [S | H P, y]
+            pivot = c
+            for r in range(c + 1, m):
+                if abs(A[r, c]) > abs(A[pivot, c]):
+                    pivot = r
+            if pivot != c:
+                for j in range(m):
+                    A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
+                for j in range(n + 1):
+                    X[c, j], X[pivot, j] = X[pivot, j], X[c, j]
+            for r in range(c + 1, m):
+                factor = A[r, c] / A[c, c]
+                for j in range(c, m):
+                    A[r, j] -= factor * A[c, j]
+                for j in range(n + 1):
+                    X[r, j] -= factor * X[c, j]
+        for c in range(m - 1, -1, -1):  # back substitution: X ← S⁻¹ [H P | y]
+            for e in range(c + 1, m):
+                for j in range(n + 1):
+                    X[c, j] -= A[c, e] * X[e, j]
+            for j in range(n + 1):
+                X[c, j] /= A[c, c]
+        total = 0.0
+        for c in range(m):
+            total += y[k, c] * X[c, n]
+        nis[k] = total
+        if gated and not total <= threshold:
+            accepted[k] = False
+            continue
+        for c in range(m):
+            for i in range(n):
+                gain_t[c, i] = 0.0 if consider[i] else X[c, i]
+        for i in range(n):
+            acc = 0.0
+            for c in range(m):
+                acc += gain_t[c, i] * y[k, c]
+            x_out[k, i] = x_prior[k, i] + acc
+        for i in range(n):  # A = P − K (H P)
+            post[i, :] = P[i]
+            for c in range(m):
+                g = gain_t[c, i]
+                if g != 0.0:
+                    for j in range(n):
+                        post[i, j] -= g * HP[c, j]
+        for i in range(n):  # A Hᵀ
+            for c in range(m):
+                acc = 0.0
+                for j in range(n):
+                    acc += post[i, j] * h[c, j]
+                AH[i, c] = acc
+        for i in range(n):  # + (K R − A Hᵀ) Kᵀ
+            for c in range(m):
+                weight = -AH[i, c]
+                for e in range(m):
+                    weight += gain_t[e, i] * R[k, e, c]
+                if weight != 0.0:
+                    for j in range(n):
+                        post[i, j] += weight * gain_t[c, j]
+        for i in range(n):
+            for j in range(i, n):
+                value = 0.5 * (post[i, j] + post[j, i])
+                P_out[k, i, j] = value
+                P_out[k, j, i] = value
+    return x_out, P_out, S_out, nis, accepted
+
+
+@compiled
 def _wrapped(angle: float) -> float:
     """The angle in (−π, π] as atan2(sin, cos) (``np.angle(np.exp(1j · angle))``)."""
     return math.atan2(math.sin(angle), math.cos(angle))
@@ -371,6 +488,12 @@ def warm_up() -> None:
         1.0,
     )
     joint_statistics(*rows_arguments(one, one, one, np.zeros((1, 1))))
+    joint_update(
+        *rows_arguments(np.zeros((1, 1)), one, np.zeros((1, 1)), one, one),
+        np.zeros(1, dtype=np.bool_),
+        False,
+        1.0,
+    )
     sequential_rows(
         *rows_arguments(
             np.zeros((1, 1)),

@@ -9,13 +9,14 @@ Implementation notes:
 - The Joseph product is evaluated by associativity, ``A = P − K (H P)`` (= (I − K H) P) and
   ``P⁺ = A − (A Hᵀ) Kᵀ + K R Kᵀ`` (= A (I − K H)ᵀ + K R Kᵀ): the factored product filterpy
   evaluates with I − K H formed explicitly, here at O(n² m) per run instead of O(n³).
-- The gain and the NIS come from one solve of S against [H P | y]. For m = 1 that is a division.
-  For m ≥ 2 an explicit batched inverse ``np.linalg.inv(S)`` followed by a batched product is
-  used: for the small, well-conditioned S of this project (m ≤ 4 rows besides the compass) it is
-  as accurate as a solve (max difference ≈ 3e-16 on unit-scale problems) and, measured against
-  batched ``np.linalg.solve``, a batched Cholesky with substitution and ``scipy.linalg``'s
-  per-matrix solvers, the fastest; ``tests/benchmarks/test_bench_kernels.py`` times the
-  alternatives side by side (ratios, measured in the same run).
+- The joint update runs in a compiled loop over runs (:func:`.compiled.joint_update`, numba):
+  the gain and the NIS from one Gaussian elimination (partial pivoting) of S against
+  [H P | y], then the Joseph product above. Batched numpy, with an explicit ``np.linalg.inv(S)``
+  (as accurate as a solve for this project's small, well-conditioned S, ≈ 3e-16), made a dozen
+  (K, n, n) temporaries per update; ``tests/filters/test_compiled_kernels.py`` holds that
+  batched route as the second one the compiled loop is tested equal to (round-off), and
+  ``tests/benchmarks/test_bench_kernels.py::test_bench_joint_update`` times the two in the same
+  run (``test_bench_innovation_solve`` still times inv against solve and Cholesky).
 - The sequential update's loop over runs and rows is compiled (:mod:`.compiled`, numba): at
   K = 1 the numpy loop cost a dozen small array calls per row, at K = 100 its (K, n, n)
   temporaries. It skips a run's scalar rows that are zero in H (rows without data: a dropped
@@ -168,26 +169,6 @@ def _residual(problem: MeasurementProblem) -> np.ndarray:
     return y
 
 
-def _solve_innovation(S: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """S⁻¹ rhs for SPD S (K, m, m) and rhs (K, m, c); see the module notes for the choice."""
-    if S.shape[-1] == 1:
-        return rhs / S
-    return np.linalg.inv(S) @ rhs
-
-
-def _innovation_statistics(
-    problem: MeasurementProblem, y: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """H P, S = H P Hᵀ + R, S⁻¹ [H P | y] split into (S⁻¹ H P, NIS)."""
-    H, P = problem.measurement_matrix, problem.covariance
-    HP = H @ P
-    S = HP @ np.swapaxes(H, -1, -2) + problem.measurement_noise_covariance
-    solution = _solve_innovation(S, np.concatenate([HP, y[:, :, None]], axis=2))
-    n = problem.state_dim
-    nis = np.einsum("km,km->k", y, solution[:, :, n])
-    return HP, S, solution[:, :, :n], nis
-
-
 def _accepted(problem: MeasurementProblem, nis: np.ndarray) -> np.ndarray:
     if problem.gate_threshold is None:
         return np.ones(problem.runs, dtype=bool)
@@ -206,20 +187,28 @@ def _keep_rejected(
 
 
 def _joint_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:
-    """Joint update of all (active) runs: gain K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ, Joseph covariance."""
-    H, R, P = problem.measurement_matrix, problem.measurement_noise_covariance, problem.covariance
+    """Joint update of all (active) runs: gain Kᵀ = S⁻¹ H P, Joseph covariance, in the compiled
+    loop over runs (:func:`fusion_arch.filters.compiled.joint_update`)."""
+    from fusion_arch.filters.compiled import joint_update, rows_arguments
+
     y = _residual(problem)
-    HP, S, gain_transposed, nis = _innovation_statistics(problem, y)
-    if problem.consider:
-        gain_transposed = gain_transposed.copy()
-        gain_transposed[:, :, list(problem.consider)] = 0.0
-    gain = np.swapaxes(gain_transposed, -1, -2)
-    x = problem.mean + np.einsum("knm,km->kn", gain, y)
-    A = P - gain @ HP
-    P_post = A - (A @ np.swapaxes(H, -1, -2)) @ gain_transposed + gain @ R @ gain_transposed
-    accepted = _accepted(problem, nis)
-    x, P_post = _keep_rejected(problem, accepted, x, symmetrise(P_post))
-    return x, P_post, y, S, nis, accepted
+    runs, n = problem.runs, problem.state_dim
+    consider = np.zeros(n, dtype=bool)
+    consider[list(problem.consider)] = True
+    gated = problem.gate_threshold is not None
+    x, P, S, nis, accepted = joint_update(
+        *rows_arguments(
+            problem.mean,
+            problem.covariance,
+            y,
+            _per_run(problem.measurement_matrix, runs),
+            _per_run(problem.measurement_noise_covariance, runs),
+        ),
+        consider,
+        gated,
+        float(problem.gate_threshold) if gated else 0.0,
+    )
+    return x, P, y, S, nis, accepted
 
 
 def _sequential_kernel(problem: MeasurementProblem) -> tuple[np.ndarray, ...]:

@@ -9,9 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from kalman_support import batched_joint_update
 
 from fusion_arch.filters import make_backend
-from fusion_arch.filters.compiled import joint_statistics, rows_arguments, sequential_rows
+from fusion_arch.filters.compiled import (
+    joint_statistics,
+    joint_update,
+    rows_arguments,
+    sequential_rows,
+)
 
 STATE_DIM, MEASUREMENT_DIM = 15, 3
 
@@ -157,3 +163,32 @@ def test_bench_joint_statistics(benchmark, route: str, runs: int) -> None:
     S_ref, nis_ref = _inverse_statistics(P, H, R, y)
     np.testing.assert_allclose(S, S_ref, rtol=0, atol=1e-13 * np.abs(S_ref).max())
     np.testing.assert_allclose(nis, nis_ref, rtol=1e-11)
+
+
+def _compiled_joint_update(x, P, y, H, R, consider, threshold):
+    mask = np.zeros(x.shape[1], dtype=bool)
+    mask[list(consider)] = True
+    return joint_update(*rows_arguments(x, P, y, H, R), mask, True, threshold)
+
+
+JOINT = {"compiled": _compiled_joint_update, "batched": batched_joint_update}
+
+
+@pytest.mark.benchmark_case
+@pytest.mark.parametrize("runs", [1, 100])
+@pytest.mark.parametrize("route", sorted(JOINT))
+def test_bench_joint_update(benchmark, route: str, runs: int) -> None:
+    """The numpy backend's joint update (the pre-filter's), n = 18, m = 3, sparse H, three
+    consider states: the compiled loop over runs against the batched numpy route."""
+    rng = np.random.default_rng(runs)
+    n, m = 18, 3
+    A = rng.standard_normal((runs, n, n))
+    P = A @ np.swapaxes(A, 1, 2) / n + np.eye(n)
+    H = rng.standard_normal((runs, m, n)) * (rng.random((runs, m, n)) < 0.25)
+    R = np.repeat(0.1 * np.eye(m)[None], runs, axis=0)
+    x, y = rng.standard_normal((runs, n)), rng.standard_normal((runs, m))
+    benchmark.group = f"joint update n=18 m=3 K={runs}"
+    result = benchmark(JOINT[route], x, P, y, H, R, (5, 6, 7), 1e9)
+    reference = batched_joint_update(x, P, y, H, R, (5, 6, 7), 1e9)
+    for got, want in zip(result, reference, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())

@@ -1,14 +1,17 @@
 """The compiled joint statistics of the numpy backend's sequential update (S and the NIS by
 elimination, fusion_arch/filters/compiled.py) equal the explicit-inverse route; the NIS the
-sequential update takes from its own innovations equals both."""
+sequential update takes from its own innovations equals both; the compiled joint update equals
+the batched numpy one (tests/kalman_support.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from kalman_support import batched_joint_update
 
 from fusion_arch.filters.compiled import (
     joint_statistics,
+    joint_update,
     rows_arguments,
     sequential_rows,
     sequential_rows_nis,
@@ -75,3 +78,40 @@ def test_sequential_innovations_give_the_joint_nis(m: int) -> None:
     x_ref, P_ref = sequential_rows(*args)
     np.testing.assert_array_equal(x_post, x_ref)
     np.testing.assert_array_equal(P_post, P_ref)
+
+
+@pytest.mark.parametrize("m", [1, 2, 4])
+@pytest.mark.parametrize("gated", [False, True])
+def test_joint_update_equals_the_batched_route(m: int, gated: bool) -> None:
+    """Every output of the compiled joint update — x, P, S, NIS, accepted — equals the batched
+    numpy route's to round-off: consider states (zero gain rows), a run the gate rejects (its
+    prior kept), a run whose innovation is NaN (rejected where gated, NaN where not)."""
+    rng = np.random.default_rng(200 + m)
+    runs, n = 6, 18
+    P = _spd(rng, runs, n) * 1e-2
+    H = rng.standard_normal((runs, m, n)) * (rng.random((runs, m, n)) < 0.5)
+    R = _spd(rng, runs, m) * 0.1
+    y = rng.standard_normal((runs, m)) * 0.2
+    y[2] *= 100.0  # far outside the gate
+    y[4, 0] = np.nan
+    x = rng.standard_normal((runs, n))
+    consider = (3, 7, 8)
+    threshold = 20.0 if gated else None
+    reference = batched_joint_update(x, P, y, H, R, consider, threshold)
+    mask = np.zeros(n, dtype=bool)
+    mask[list(consider)] = True
+    result = joint_update(*rows_arguments(x, P, y, H, R), mask, gated, threshold if gated else 0.0)
+    names = ("x", "P", "S", "nis", "accepted")
+    for name, got, want in zip(names, result, reference, strict=True):
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=name)
+        finite = ~np.isnan(want)
+        scale = np.abs(want[finite]).max() if finite.any() else 1.0
+        np.testing.assert_allclose(got[finite], want[finite], rtol=0, atol=1e-13 * scale)
+    accepted = result[4]
+    assert accepted[2] != gated and accepted[4] != gated and accepted[[0, 1, 3, 5]].all()
+    finite_runs = [0, 1, 2, 3, 5]  # a NaN innovation makes even a zero gain's step NaN
+    np.testing.assert_array_equal(
+        result[0][finite_runs][:, list(consider)], x[finite_runs][:, list(consider)]
+    )
+    if gated:
+        np.testing.assert_array_equal(result[1][2], P[2])

@@ -138,14 +138,18 @@ def _heading_error_deg(estimate: Estimate, log) -> np.ndarray:
     return np.degrees(np.abs(wrap_angle(estimate.pose[..., 2] - truth[:, 2])))
 
 
-def test_joint_update_loses_heading_when_innovation_covariance_is_near_singular() -> None:
-    """Why ``sequential_update`` defaults to True (ideal grade, direct_filter, 1 Hz).
+def test_an_explicit_inverse_loses_the_heading_where_s_is_near_singular() -> None:
+    """Near-singular S (ideal grade, direct_filter, 1 Hz): the explicit inverse loses the
+    heading, not the joint update.
 
     With zero sensor noise the measurement variances sit at the noise floors (1e-12 m²/s² for
     the encoders) while the prior of v, ω is ≈ 0.37 m²/s²: S = H P Hᵀ + R is nearly singular
-    (cond ≈ 6e13), so the joint update's S⁻¹ carries relative errors ε·cond ≈ 1e-2. Measured:
-    joint heading error 0.03–0.04° (numpy 0.039°, filterpy 0.030°; they differ from each other
-    by ≈ 0.01°, the signature of round-off), sequential 3.6e-7° with both backends.
+    (cond ≈ 6e13), so an explicit S⁻¹ carries relative errors ε·cond ≈ 1e-2. filterpy's joint
+    update inverts S (``KalmanFilter.update``): heading error 0.033° (measured). The numpy
+    backend's joint update solves S against [H P | y] by elimination with partial pivoting
+    (``filters.compiled.joint_update``) and keeps the heading to 3.6e-7°, as the sequential
+    update does with either backend. Before the elimination the numpy backend inverted S too
+    and lost 0.039°, which this test used to assert as the reason for sequential updates.
     """
     log = simulated("paper_corridor", "ideal", 1)
     sequential = make_scheme("direct_filter", sensors="ideal", rate_hz=1.0).run(log)
@@ -153,16 +157,14 @@ def test_joint_update_loses_heading_when_innovation_covariance_is_near_singular(
         make_scheme("direct_filter", sensors="ideal", rate_hz=1.0, sequential_update=False)
     )
     joint = scheme.run(log)
-    joint_reference = make_scheme(
+    joint_inverse = make_scheme(
         "direct_filter", sensors="ideal", rate_hz=1.0, backend="filterpy", sequential_update=False
     ).run(log)
 
     assert max(recorder.conditions) > 1e12, f"cond(S) only {max(recorder.conditions):.1e}"
     sequential_error = _heading_error_deg(sequential, log).max()
     joint_error = _heading_error_deg(joint, log).max()
+    inverse_error = _heading_error_deg(joint_inverse, log).max()
     assert sequential_error < IDEAL_HEADING_LIMIT_DEG, f"sequential: {sequential_error:.2e} deg"
-    assert joint_error > IDEAL_HEADING_LIMIT_DEG, f"joint: only {joint_error:.2e} deg"
-    backend_spread = np.degrees(
-        np.abs(wrap_angle(joint.pose[..., 2] - joint_reference.pose[..., 2]))
-    ).max()
-    assert backend_spread > 1e-3, f"joint backends agree to {backend_spread:.1e} deg"
+    assert joint_error < IDEAL_HEADING_LIMIT_DEG, f"joint by elimination: {joint_error:.2e} deg"
+    assert inverse_error > IDEAL_HEADING_LIMIT_DEG, f"joint by inverse: only {inverse_error:.2e}"
