@@ -12,7 +12,8 @@ Implementation notes:
 - The joint update runs in a compiled loop over runs (:func:`.compiled.joint_update`, numba):
   the gain and the NIS from one Gaussian elimination (partial pivoting) of S against
   [H P | y], then the Joseph product above. Batched numpy, with an explicit ``np.linalg.inv(S)``
-  (as accurate as a solve for this project's small, well-conditioned S, ≈ 3e-16), made a dozen
+  (as accurate as a solve on well-conditioned S, ≈ 3e-16, but not on a near-singular one: the
+  ideal grade's 0.04° heading loss, ``tests/schemes/test_scheme_backends.py``), made a dozen
   (K, n, n) temporaries per update; ``tests/filters/test_compiled_kernels.py`` holds that
   batched route as the second one the compiled loop is tested equal to (round-off), and
   ``tests/benchmarks/test_bench_kernels.py::test_bench_joint_update`` times the two in the same
