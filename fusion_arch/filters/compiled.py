@@ -262,7 +262,9 @@ def joint_update(
     the Schmidt consider states (their gain rows zero: Simon 2006 §7.5). S = H P Hᵀ + R;
     S⁻¹ [H P | y] by Gaussian elimination with partial pivoting, so Kᵀ = S⁻¹ H P and
     NIS = yᵀ S⁻¹ y; x ← x + K y, A = P − K (H P), P ← sym(A − (A Hᵀ) Kᵀ + K R Kᵀ). Where
-    ``gated``, a run whose NIS is not ≤ ``threshold`` (a NaN NIS included) keeps its prior."""
+    ``gated``, a run whose NIS is not ≤ ``threshold`` (a NaN NIS included) keeps its prior.
+    The sums skip H's zero entries and K's zero rows on a finite P only, so that a non-finite P
+    propagates as in the dense products (0 · NaN is NaN)."""
     runs, n = x_prior.shape
     m = y.shape[1]
     x_out = x_prior.copy()
@@ -278,11 +280,12 @@ def joint_update(
     post = np.empty((n, n))
     for k in range(runs):
         P, h = P_prior[k], H[k]
+        dense = not _all_finite(P)  # no skipped terms: NaN and inf propagate as in the products
         for r in range(m):  # H P over H's non-zero entries
             HP[r, :] = 0.0
             for c in range(n):
                 value = h[r, c]
-                if value != 0.0:
+                if value != 0.0 or dense:
                     for j in range(n):
                         HP[r, j] += value * P[c, j]
             X[r, :n] = HP[r]
@@ -335,7 +338,7 @@ def joint_update(
             post[i, :] = P[i]
             for c in range(m):
                 g = gain_t[c, i]
-                if g != 0.0:
+                if g != 0.0 or dense:
                     for j in range(n):
                         post[i, j] -= g * HP[c, j]
         for i in range(n):  # A Hᵀ
@@ -349,7 +352,7 @@ def joint_update(
                 weight = -AH[i, c]
                 for e in range(m):
                     weight += gain_t[e, i] * R[k, e, c]
-                if weight != 0.0:
+                if weight != 0.0 or dense:
                     for j in range(n):
                         post[i, j] += weight * gain_t[c, j]
         for i in range(n):

@@ -85,7 +85,8 @@ def test_sequential_innovations_give_the_joint_nis(m: int) -> None:
 def test_joint_update_equals_the_batched_route(m: int, gated: bool) -> None:
     """Every output of the compiled joint update — x, P, S, NIS, accepted — equals the batched
     numpy route's to round-off: consider states (zero gain rows), a run the gate rejects (its
-    prior kept), a run whose innovation is NaN (rejected where gated, NaN where not)."""
+    prior kept), a run whose innovation is NaN (rejected where gated, NaN where not), a run whose
+    P holds an inf (its NaN and inf entries where the products put them)."""
     rng = np.random.default_rng(200 + m)
     runs, n = 6, 18
     P = _spd(rng, runs, n) * 1e-2
@@ -94,22 +95,26 @@ def test_joint_update_equals_the_batched_route(m: int, gated: bool) -> None:
     y = rng.standard_normal((runs, m)) * 0.2
     y[2] *= 100.0  # far outside the gate
     y[4, 0] = np.nan
+    P[5, 9, 9] = np.inf  # a diverged run: its P is not finite
     x = rng.standard_normal((runs, n))
     consider = (3, 7, 8)
     threshold = 20.0 if gated else None
-    reference = batched_joint_update(x, P, y, H, R, consider, threshold)
+    with np.errstate(invalid="ignore"):  # the inf's products: NaN, as intended
+        reference = batched_joint_update(x, P, y, H, R, consider, threshold)
     mask = np.zeros(n, dtype=bool)
     mask[list(consider)] = True
     result = joint_update(*rows_arguments(x, P, y, H, R), mask, gated, threshold if gated else 0.0)
     names = ("x", "P", "S", "nis", "accepted")
     for name, got, want in zip(names, result, reference, strict=True):
         np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=name)
-        finite = ~np.isnan(want)
+        np.testing.assert_array_equal(np.isinf(got), np.isinf(want), err_msg=name)
+        finite = np.isfinite(want)
         scale = np.abs(want[finite]).max() if finite.any() else 1.0
         np.testing.assert_allclose(got[finite], want[finite], rtol=0, atol=1e-13 * scale)
     accepted = result[4]
-    assert accepted[2] != gated and accepted[4] != gated and accepted[[0, 1, 3, 5]].all()
-    finite_runs = [0, 1, 2, 3, 5]  # a NaN innovation makes even a zero gain's step NaN
+    assert accepted[2] != gated and accepted[4] != gated and accepted[[0, 1, 3]].all()
+    assert not np.isfinite(result[1][5]).all()  # the diverged run stays non-finite
+    finite_runs = [0, 1, 2, 3]  # a NaN innovation or P makes even a zero gain's step NaN
     np.testing.assert_array_equal(
         result[0][finite_runs][:, list(consider)], x[finite_runs][:, list(consider)]
     )
