@@ -33,9 +33,14 @@ from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
-from fusion_arch.models.base import low_pass, low_pass_keep
+from fusion_arch.models.base import (
+    LINEARISATION_RATE_TIME_CONSTANT_S,
+    low_pass,
+    low_pass_keep,
+    standstill_white_variance,
+)
 from fusion_arch.models.compass import CompassHeading
-from fusion_arch.models.count_phase import initial_covariance
+from fusion_arch.models.count_phase import initial_covariance, phase_variance
 from fusion_arch.models.error_state import (
     ERROR_STATE,
     ErrorStateContext,
@@ -43,6 +48,7 @@ from fusion_arch.models.error_state import (
     VelocityDifference,
     YawRateDifference,
 )
+from fusion_arch.nav import parameters as P
 from fusion_arch.nav.error_model import ErrorStateNoise
 from fusion_arch.nav.navigation import NavTrajectory, initial_state, propagate
 from fusion_arch.nav.preintegration import NavInputs
@@ -197,20 +203,82 @@ class IndirectScheme(FilteringScheme):
         right-invariant coordinates where :attr:`invariant_loop`, or feed-forward where the
         scheme propagates its error mean (:attr:`propagates_error_mean`) instead of feeding it
         back."""
-        from fusion_arch.schemes.indirect_feedback import run_indirect_loop
+        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
 
-        return run_indirect_loop(
-            self,
-            gating,
-            belief,
-            inputs,
-            blocks,
-            decisions,
-            output,
-            record,
+        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
+        velocity, rate, compass = self.core_models
+        noise = self.transition.noise
+        extra = belief.extra
+        (
+            belief.mean,
+            belief.covariance,
+            extra["state"],
+            extra["parameters"],
+            extra["previous_rate"],
+            healthy,
+            hits,
+            inside,
+        ) = loops.indirect_feedback_loop(
+            shared.log,
+            shared.starts,
+            shared.compass,
+            tuple(
+                contiguous(a)
+                for a in (
+                    belief.mean,
+                    belief.covariance,
+                    extra["state"],
+                    extra["parameters"],
+                    extra["previous_rate"],
+                )
+            ),
+            float(extra["nominal_track_width_m"]),
+            np.array(
+                [
+                    noise.encoder_speed_std,
+                    noise.gyro_noise_density,
+                    noise.accel_noise_density,
+                    phase_variance(self.transition.tick_length_m),
+                ],
+                dtype=np.float64,
+            ),
+            contiguous(noise.parameter_random_walk),
+            np.array(
+                [
+                    velocity.encoder_speed_std**2 - velocity.encoder_white_std**2,
+                    velocity.encoder_white_std**2,
+                    standstill_white_variance(velocity.encoder_white_std),
+                    velocity.across_variance_ratio,
+                ]
+            ),
+            np.array(
+                [
+                    rate.gyro_noise_density,
+                    rate.encoder_tick_m,
+                    rate.encoder_white_std**2,
+                    standstill_white_variance(rate.encoder_white_std),
+                ]
+            ),
+            np.array(
+                [
+                    compass.variance,
+                    shared.threshold,
+                    P.PARAMETER_INDEX["b_compass"],
+                    ERROR_STATE.index("db_compass"),
+                ],
+                dtype=np.float64,
+            ),
+            shared.limits,
+            shared.outputs,
+            shared.records,
+            LINEARISATION_RATE_TIME_CONSTANT_S,
             self.invariant_loop,
             self.propagates_error_mean,
         )
+        if not inside:
+            raise ValueError("pose queries must lie inside the nav block")
+        shared.finish(decisions)
+        return healthy, hits
 
 
 def _smoothed_gyro_rate(
