@@ -191,6 +191,35 @@ def _exactly_symmetric(P: np.ndarray) -> bool:
 
 
 @compiled
+def _solve_in_place(A: np.ndarray, X: np.ndarray) -> None:
+    """X ← A⁻¹ X for a small square A (m, m) and X (m, c), by Gaussian elimination with partial
+    pivoting (A is left upper triangular); a singular A gives non-finite values."""
+    m, columns = X.shape
+    for c in range(m):  # forward elimination
+        pivot = c
+        for r in range(c + 1, m):
+            if abs(A[r, c]) > abs(A[pivot, c]):
+                pivot = r
+        if pivot != c:
+            for j in range(m):
+                A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
+            for j in range(columns):
+                X[c, j], X[pivot, j] = X[pivot, j], X[c, j]
+        for r in range(c + 1, m):
+            factor = A[r, c] / A[c, c]
+            for j in range(c, m):
+                A[r, j] -= factor * A[c, j]
+            for j in range(columns):
+                X[r, j] -= factor * X[c, j]
+    for c in range(m - 1, -1, -1):  # back substitution
+        for e in range(c + 1, m):
+            for j in range(columns):
+                X[c, j] -= A[c, e] * X[e, j]
+        for j in range(columns):
+            X[c, j] /= A[c, c]
+
+
+@compiled
 def joint_statistics(
     P: np.ndarray, H: np.ndarray, R: np.ndarray, y: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -202,7 +231,7 @@ def joint_statistics(
     nis = np.empty(runs)
     HP = np.empty((m, n))
     A = np.empty((m, m))
-    b = np.empty(m)
+    b = np.empty((m, 1))
     for k in range(runs):
         h = H[k]
         for r in range(m):
@@ -218,28 +247,11 @@ def joint_statistics(
                     acc += HP[r, j] * h[c, j]
                 S[k, r, c] = acc + R[k, r, c]
         A[:, :] = S[k]
-        b[:] = y[k]
-        for c in range(m):  # forward elimination with partial pivoting
-            pivot = c
-            for r in range(c + 1, m):
-                if abs(A[r, c]) > abs(A[pivot, c]):
-                    pivot = r
-            if pivot != c:
-                for j in range(m):
-                    A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
-                b[c], b[pivot] = b[pivot], b[c]
-            for r in range(c + 1, m):
-                factor = A[r, c] / A[c, c]
-                for j in range(c, m):
-                    A[r, j] -= factor * A[c, j]
-                b[r] -= factor * b[c]
+        b[:, 0] = y[k]
+        _solve_in_place(A, b)  # b ← S⁻¹ y
         total = 0.0
-        for c in range(m - 1, -1, -1):  # back substitution: b ← S⁻¹ y
-            acc = b[c]
-            for j in range(c + 1, m):
-                acc -= A[c, j] * b[j]
-            b[c] = acc / A[c, c]
-            total += y[k, c] * b[c]
+        for c in range(m - 1, -1, -1):
+            total += y[k, c] * b[c, 0]
         nis[k] = total
     return S, nis
 
@@ -297,28 +309,7 @@ def joint_update(
                     acc += HP[r, j] * h[c, j]
                 S_out[k, r, c] = acc + R[k, r, c]
                 A[r, c] = S_out[k, r, c]
-        for c in range(m):  # forward elimination with partial pivoting on [S | H P, y]
-            pivot = c
-            for r in range(c + 1, m):
-                if abs(A[r, c]) > abs(A[pivot, c]):
-                    pivot = r
-            if pivot != c:
-                for j in range(m):
-                    A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
-                for j in range(n + 1):
-                    X[c, j], X[pivot, j] = X[pivot, j], X[c, j]
-            for r in range(c + 1, m):
-                factor = A[r, c] / A[c, c]
-                for j in range(c, m):
-                    A[r, j] -= factor * A[c, j]
-                for j in range(n + 1):
-                    X[r, j] -= factor * X[c, j]
-        for c in range(m - 1, -1, -1):  # back substitution: X ← S⁻¹ [H P | y]
-            for e in range(c + 1, m):
-                for j in range(n + 1):
-                    X[c, j] -= A[c, e] * X[e, j]
-            for j in range(n + 1):
-                X[c, j] /= A[c, c]
+        _solve_in_place(A, X)  # X ← S⁻¹ [H P | y]
         total = 0.0
         for c in range(m):
             total += y[k, c] * X[c, n]
