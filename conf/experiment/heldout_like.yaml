@@ -5,7 +5,10 @@
 # at 2.5 Hz as the only reference. Every run is identified from its own streams
 # (tuning=identified), as a user identifies a recorded log, and scored against its own simulated
 # GPS, SE(2)-aligned. No magnetometer: the field-strength gate gives way to its chi2 fallback.
-# 8 schemes × 20 runs; each run's identification and scheme at K = 1 (≈ 5–35 s per run).
+# Two gyros: the datasheet one (sensors=ugv_wheel_controller_ahrs) and one drifting as much as the
+# held-out log's odometry + gyro figure says its gyro does (sensors=ugv_heldout_drift: 3.0 m ATE
+# against GPS there; the only figure matched to that log, and only in the simulator).
+# 8 schemes × 2 gyros × 20 runs; each run's identification and scheme at K = 1 (≈ 5–35 s per run).
 #   fusion-arch -m experiment=heldout_like
 #   fusion-arch-report multirun/heldout_like/<stamp> --out reports/heldout_like
 defaults:
@@ -29,4 +32,5 @@ hydra:
     dir: multirun/heldout_like/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
+      sensors: ugv_wheel_controller_ahrs,ugv_heldout_drift
       scheme: glob(*)

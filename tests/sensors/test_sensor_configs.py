@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from fusion_arch.log import SENSOR_PARAMETERS, STREAM_COLUMNS, SensorLog
 from fusion_arch.sensors import ParameterPrior, SensorSuite
@@ -21,6 +22,12 @@ def _load(name: str) -> SensorSuite:
     return instantiate(OmegaConf.load(SENSOR_CONF_DIR / f"{name}.yaml"))
 
 
+def _composed(name: str) -> DictConfig:
+    """The grade as Hydra composes it: a grade may build on another through its defaults list."""
+    with initialize_config_dir(config_dir=str(SENSOR_CONF_DIR.parent), version_base=None):
+        return compose("config", overrides=[f"sensors={name}"]).sensors
+
+
 def test_the_three_grades_exist() -> None:
     assert {p.stem for p in GRADE_FILES} >= {"ideal", "mems_2012", "mems_modern"}
 
@@ -29,7 +36,7 @@ def test_the_three_grades_exist() -> None:
 def test_grade_instantiates_and_simulates_a_short_truth(
     path: Path, truth_builder, disturbed_environment
 ) -> None:
-    config = OmegaConf.load(path)
+    config = _composed(path.stem)
     assert config.name == path.stem and config._convert_ == "all"
     suite = instantiate(config)
     assert isinstance(suite, SensorSuite) and suite.name == path.stem
