@@ -3,8 +3,9 @@
 # 952), encoder speed noise (white and gyro-consistent), effective track width from the gyro /
 # encoder yaw-rate ratio, compass noise and its disturbance random walk from its disagreement with
 # the integrated gyro. Uses only the log's sensors, never its truth or reference. On a simulation:
-# run 0's streams without truth or reference (as a user identifies their own log), one tuning for
-# every run.
+# every Monte Carlo run is identified from its own streams without truth or reference (each run is
+# a log of its own robot, as a user identifies their own log); the job's run-0 tuning is the one
+# its meta.json records.
 # To inspect or edit the figures: fusion-arch task=identify dataset=… output.tuning=F.yaml, then
 # tuning=file tuning.path=F.yaml.
 _target_: fusion_arch.tuning.TuningChoice

@@ -374,6 +374,18 @@ def _document(
     return doc
 
 
+def _remove_stale_figures(out: Path, drawn: Sequence[Drawn]) -> list[str]:
+    """Delete the PNGs in ``out``/figures that this report did not draw (an earlier report's, into
+    the same folder, with other studies or figure names); the names removed, sorted."""
+    from fusion_arch.reporting.figures import FIGURES_DIR
+
+    kept = {Path(f.path).name for f in drawn}
+    stale = sorted(p.name for p in (out / FIGURES_DIR).glob("*.png") if p.name not in kept)
+    for name in stale:
+        (out / FIGURES_DIR / name).unlink()
+    return stale
+
+
 def build_report(
     sweep_dir: str | Path,
     out_dir: str | Path,
@@ -411,6 +423,9 @@ def build_report(
     notes = [*sweep.notes, *_series_notes(sweep)]
     drawn, skipped = make_figures(sweep, summary, out, figure_rates, notes=notes)
     progress(f"figures: {len(drawn)} drawn, {len(skipped)} skipped -> {out / 'figures'}")
+    stale = _remove_stale_figures(out, drawn)
+    if stale:
+        progress(f"figures: removed {len(stale)} left from an earlier report: {', '.join(stale)}")
     doc = _document(
         title or f"fusion_arch sweep report: {sweep.root.name}",
         sweep,

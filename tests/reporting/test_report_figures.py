@@ -126,3 +126,20 @@ def test_malformed_series_arrays_skip_the_figure_with_a_reason(tmp_path: Path) -
     assert reasons["parameter_convergence"] == "param_mean has shape (50, 4), expected (U, 10)"
     assert reasons["trajectories"].startswith("unexpected series data (IndexError")
     assert {"heading_compass", "angular_rate", "nees"} <= {f.kind for f in result.figures}
+
+
+def test_a_report_into_an_earlier_reports_folder_removes_only_its_stale_figures(
+    tmp_path: Path,
+) -> None:
+    write_sweep(tmp_path / "sweep")
+    figures = tmp_path / "out" / "figures"
+    figures.mkdir(parents=True)
+    stale = figures / "trajectories--other_scenario-mems_2012-chi2.png"
+    stale.write_bytes(b"\x89PNG")
+    not_a_figure = figures / "notes.txt"
+    not_a_figure.write_text("the user's", encoding="utf-8")
+    result = build_report(tmp_path / "sweep", tmp_path / "out")
+    assert not stale.exists() and not_a_figure.exists()
+    assert sorted(p.name for p in figures.glob("*.png")) == sorted(
+        Path(f.path).name for f in result.figures
+    )
