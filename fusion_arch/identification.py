@@ -79,8 +79,8 @@ Methods (T: a stream's median sample period [s]):
   The gyro's own scale error (1–2 %) is absorbed in this ratio.
 * **Compass** (with a gyro): the disagreement d(t) = compass − (initial heading + ∫ corrected
   gyro), unwrapped. White compass noise: consecutive differences have variance 2σ_c² + N²Δt, so
-  σ_c² = (robust var(Δd) − N²Δt)/2. Disturbance: the structure function D(τ) = mean (d(t+τ) −
-  d(t))² grows with τ while the disturbance decorrelates and saturates at its time scale τ_d,
+  σ_c² = (robust var(Δd) − N²Δt)/2. Disturbance: the structure function D(τ), the variance of
+  d(t+τ) − d(t), grows with τ while the disturbance decorrelates and saturates at its time scale τ_d,
   taken where D first reaches 90 % of its largest value; the compass-bias random walk that
   reaches that disagreement in τ_d is q = √((D(τ_d) − 2σ_c² − N²τ_d)/τ_d) [rad/√s]. A magnetic
   deflection is bounded, so b_compass is a first-order Gauss–Markov process
@@ -92,6 +92,14 @@ Methods (T: a stream's median sample period [s]):
   prior of b_compass: mean −median d over the first ``compass_bias_window_s`` (mounting,
   declination and the frame's heading offset), std the robust spread of d, at least
   ``compass_bias_std_min_rad``.
+  D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², the squared median absolute
+  deviation about zero (Hampel 1974, JASA 69: 383–393; the variance itself for Gaussian
+  increments, so a stationary disturbance gets the same figure as from the mean). Magnetic disturbances are intermittent — large beside a parked car or a steel door,
+  nothing in between — and the mean of squares is then the few disturbed stretches': on
+  ``parking_lot_tour`` (runs 0–2) it sized σ_d at 10.5–12.5° with T = 31–63 s, and the filters'
+  heading followed the gyro's drift between the cars. The median sizes the process on the
+  typical stretch (6.2–9.6°, T = 63 s); the deflections beyond it are what the compass gate and
+  the Gauss–Markov state meet.
 """
 
 from __future__ import annotations
@@ -323,14 +331,20 @@ def _window_means(t: np.ndarray, x: np.ndarray, edges: np.ndarray) -> np.ndarray
 
 
 def structure_walk(
-    t: np.ndarray, d: np.ndarray, white_var: float, white_density2: float
+    t: np.ndarray,
+    d: np.ndarray,
+    white_var: float,
+    white_density2: float,
+    robust: bool = False,
 ) -> tuple[float, float]:
     """(q [unit/√s], τ_d [s]) of a disagreement signal d(t) between two sensors of one quantity.
 
     D(τ) = mean (d(t+τ) − d(t))² over lags τ from one sample to a quarter of the span, τ_d where D
     first reaches 90 % of its largest value (the disturbance has decorrelated), and the random
     walk that reaches the excess over the white parts in τ_d:
-    q² = (D(τ_d) − 2·white_var − white_density2·τ_d) / τ_d (0 if white noise explains it)."""
+    q² = (D(τ_d) − 2·white_var − white_density2·τ_d) / τ_d (0 if white noise explains it).
+    ``robust``: D(τ) = (1.4826 · median |d(t+τ) − d(t)|)² instead, equal to the mean for Gaussian
+    increments but the typical stretch's for an intermittent disturbance."""
     period = _period(t)
     span = float(t[-1] - t[0])
     if not (np.isfinite(period) and period > 0) or t.size < 5:
@@ -339,7 +353,11 @@ def structure_walk(
     lags = lags[(lags >= 1) & (lags < t.size)].astype(np.int64)
     if lags.size == 0:
         return 0.0, float("nan")
-    structure = np.array([np.mean((d[m:] - d[:-m]) ** 2) for m in lags])
+    if robust:
+        # the squared median absolute deviation about zero: the variance for Gaussian increments
+        structure = np.array([(MAD_TO_STD * np.median(np.abs(d[m:] - d[:-m]))) ** 2 for m in lags])
+    else:
+        structure = np.array([np.mean((d[m:] - d[:-m]) ** 2) for m in lags])
     taus = lags * period
     first = int(np.flatnonzero(structure >= 0.9 * structure.max())[0])
     tau_d = float(taus[first])
@@ -571,7 +589,7 @@ def identify_tuning(
             sigma_c, q, tau_d, mean_d, spread = _compass_vs_gyro(log, gyro_bias, gyro_n, s)
             notes["compass_std_rad"] = "consecutive differences of compass − integrated gyro"
             notes["compass_bias_walk_rad_per_sqrt_s"] = (
-                f"structure function of compass − integrated gyro, saturating at {tau_d:.3g} s"
+                f"robust structure function of compass − integrated gyro, saturating at {tau_d:.3g} s"
             )
         else:
             heading = np.unwrap(np.asarray(compass.values[0, :, 0], dtype=float))
@@ -823,5 +841,5 @@ def _compass_vs_gyro(
     early = tc <= tc[0] + s.compass_bias_window_s
     offset = float(np.median(d[early]))
     spread = float(MAD_TO_STD * np.median(np.abs(d - np.median(d))))
-    q, tau_d = structure_walk(tc, d, sigma_c**2, n2)
+    q, tau_d = structure_walk(tc, d, sigma_c**2, n2, robust=True)
     return sigma_c, q, tau_d, offset, spread

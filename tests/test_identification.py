@@ -23,6 +23,7 @@ from fusion_arch.identification import (
     identify_tuning,
     robust_white_std,
     stationary_intervals,
+    structure_walk,
 )
 from fusion_arch.log import SENSOR_PARAMETERS, SensorLog
 from fusion_arch.simulation import simulate
@@ -265,3 +266,39 @@ def test_wheel_scales_are_not_estimated_without_another_sensor() -> None:
         assert alone.priors[name].std == 0.0, name
     aided = _identified("mems_2012_white_encoders").tuning
     assert aided.priors["s_left"].std > 0 and aided.priors["s_track"].std > 0
+
+
+def _gauss_markov_disagreement(deflections_deg: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(t, d, white std): 50 min at 30 Hz of a Gauss–Markov disturbance (σ 2°, T 20 s) plus white
+    noise (0.5°), with two one-minute half-sine deflections of ``deflections_deg`` (a parked van)."""
+    rng = np.random.default_rng(3)
+    dt, correlation, sigma, white = 1.0 / 30.0, 20.0, np.radians(2.0), np.radians(0.5)
+    t = np.arange(0.0, 3000.0, dt)
+    a = np.exp(-dt / correlation)
+    drive = rng.normal(0.0, sigma * np.sqrt(1.0 - a * a), t.size)
+    process = np.zeros(t.size)
+    for i in range(1, t.size):
+        process[i] = a * process[i - 1] + drive[i]
+    d = process + rng.normal(0.0, white, t.size)
+    for start in (700.0, 2100.0):
+        inside = (t >= start) & (t < start + 60.0)
+        d[inside] += np.radians(deflections_deg) * np.sin(np.pi * (t[inside] - start) / 60.0)
+    return t, d, white
+
+
+def _sigma_d_deg(t: np.ndarray, d: np.ndarray, white: float, robust: bool) -> float:
+    """σ_d [deg] of the Gauss–Markov process the structure function sizes (module doc)."""
+    q, tau_d = structure_walk(t, d, white**2, 0.0, robust=robust)
+    return float(np.degrees(np.sqrt(q * q * tau_d / (2.0 * 0.9))))
+
+
+def test_robust_structure_function_sizes_an_intermittent_disturbance_by_its_typical_stretch():
+    """A stationary Gauss–Markov disturbance gets the same σ_d from the median as from the mean
+    (both within 15 % of the true 2°, 60-odd correlation times); two 30° deflections over 4 % of
+    the log inflate the mean's σ_d beyond 2× while the median's stays within 15 %."""
+    t, clean, white = _gauss_markov_disagreement(0.0)
+    _, deflected, _ = _gauss_markov_disagreement(30.0)
+    assert _sigma_d_deg(t, clean, white, robust=False) == pytest.approx(2.0, rel=0.15)
+    assert _sigma_d_deg(t, clean, white, robust=True) == pytest.approx(2.0, rel=0.15)
+    assert _sigma_d_deg(t, deflected, white, robust=False) > 2.0 * 2.0
+    assert _sigma_d_deg(t, deflected, white, robust=True) == pytest.approx(2.0, rel=0.15)
