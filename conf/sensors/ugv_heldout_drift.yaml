@@ -7,7 +7,7 @@
 # 2.42 m, 7e-5: 3.50 m). A consumer MEMS gyro outdoors drifts this much with temperature
 # (Allan deviation 60 deg/h at 100 s). Nothing else is fitted, and no filter is told the value:
 # tuning=identified estimates it from each log's own standstills (Allan deviation).
-#   fusion-arch -m experiment=heldout_like scheme=odometry_gyro \
+#   fusion-arch -m experiment=heldout_like scheme=odometry_gyro sensors=ugv_wheel_controller_ahrs \
 #     'sensors.gyro.bias_random_walk_rad_per_s_per_sqrt_s=1e-5,3e-5,5e-5,7e-5'   # the figures above
 defaults:
   - ugv_wheel_controller_ahrs

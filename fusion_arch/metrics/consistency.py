@@ -61,11 +61,42 @@ def update_indices(estimate: Estimate) -> np.ndarray:
 
 
 def _regular(covariance: np.ndarray) -> np.ndarray:
-    """(...) bool: finite, symmetric-positive-definite and not numerically singular."""
+    """(...) bool: finite, symmetric-positive-definite and not numerically singular.
+
+    Decided by the eigenvalues of the symmetric part, λ_min > 0 and λ_max ≤
+    :data:`SINGULAR_CONDITION` λ_min. A 3×3 covariance that is certainly regular skips them:
+    Sylvester's leading minors a₁₁, m₂, det positive (Horn & Johnson 2013, Thm 7.2.5) and
+    λ_max/λ_min ≤ tr³/(4 det) (λ_max ≤ tr and λ₂λ₃ ≤ (tr/2)²) at most 1 % of the limit. The margins
+    (det ≥ 2.5e-11 tr³, m₂ ≥ 1e-10 tr²) are four orders or more above the rounding of the minors
+    (≈ 1e-15 tr³ and tr²), so the computed test implies the exact one: the same answer as
+    the eigenvalues, which the doubtful rest still goes through."""
     finite = np.all(np.isfinite(covariance), axis=(-2, -1))
     safe = np.where(finite[..., None, None], covariance, np.eye(covariance.shape[-1]))
-    eig = np.linalg.eigvalsh(0.5 * (safe + np.swapaxes(safe, -1, -2)))
-    return finite & (eig[..., 0] > 0) & (eig[..., -1] <= SINGULAR_CONDITION * eig[..., 0])
+    symmetric = 0.5 * (safe + np.swapaxes(safe, -1, -2))
+    regular = np.zeros(finite.shape, dtype=bool)
+    if symmetric.shape[-1] == 3:
+        regular = finite & _certainly_regular_3x3(symmetric)
+    doubtful = finite & ~regular
+    if doubtful.any():
+        eig = np.linalg.eigvalsh(symmetric[doubtful])
+        regular[doubtful] = (eig[:, 0] > 0) & (eig[:, -1] <= SINGULAR_CONDITION * eig[:, 0])
+    return regular
+
+
+def _certainly_regular_3x3(s: np.ndarray) -> np.ndarray:
+    """(...) bool: symmetric 3×3 ``s`` is positive definite with λ_max/λ_min ≤ 1e-2 ·
+    :data:`SINGULAR_CONDITION`, by its leading minors and trace (``_regular``)."""
+    a, b, c = s[..., 0, 0], s[..., 1, 1], s[..., 2, 2]
+    d, e, f = s[..., 0, 1], s[..., 0, 2], s[..., 1, 2]
+    minor = a * b - d * d
+    det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
+    trace = a + b + c
+    with np.errstate(over="ignore", invalid="ignore"):
+        return (
+            (a > 0)
+            & (minor > 1e-10 * trace**2)
+            & (4.0 * 1e-2 * SINGULAR_CONDITION * det >= trace**3)
+        )
 
 
 def pose_nees(log: SensorLog, estimate: Estimate) -> tuple[np.ndarray, np.ndarray]:

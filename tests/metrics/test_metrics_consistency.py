@@ -9,6 +9,7 @@ from scipy.stats import chi2
 
 from fusion_arch.angles import wrap_angle
 from fusion_arch.metrics import compute_metrics, nees_band, nis_per_dof_mean, pose_nees
+from fusion_arch.metrics.consistency import SINGULAR_CONDITION, _regular
 from fusion_arch.truth_sampling import pose_at
 
 RUNS, UPDATES = 200, 40
@@ -111,3 +112,33 @@ def test_nis_mean_is_the_mean_of_nis_per_dof_over_used_updates():
     assert means[0] == pytest.approx((1.0 + 2.0) / 2)
     assert np.isnan(means[1])
     np.testing.assert_allclose(compute_metrics(log_with(truth, runs=2), est).nis_mean, means)
+
+
+def _eigenvalue_regularity(covariance: np.ndarray) -> np.ndarray:
+    """The regularity test by eigenvalues alone (the second route)."""
+    finite = np.all(np.isfinite(covariance), axis=(-2, -1))
+    safe = np.where(finite[..., None, None], covariance, np.eye(3))
+    eig = np.linalg.eigvalsh(0.5 * (safe + np.swapaxes(safe, -1, -2)))
+    return finite & (eig[..., 0] > 0) & (eig[..., -1] <= SINGULAR_CONDITION * eig[..., 0])
+
+
+def test_the_minors_shortcut_decides_regularity_as_the_eigenvalues_do():
+    """200,000 symmetric 3×3 matrices, condition numbers 1 to 1e15 at scales 1e-8 to 1e4, 5 % of
+    the eigenvalues negative, some zero, NaN or inf: the same answer, matrix by matrix, and both
+    kinds of answer occur near the limit."""
+    rng = np.random.default_rng(1)
+    n = 200_000
+    q, _ = np.linalg.qr(rng.normal(size=(n, 3, 3)))
+    log_condition = rng.uniform(0.0, 15.0, n)
+    middle = 10.0 ** (rng.uniform(0.0, 1.0, n) * log_condition)
+    eigenvalues = np.stack([np.ones(n), middle, 10.0**log_condition], axis=1)
+    eigenvalues *= 10.0 ** rng.uniform(-8.0, 4.0, n)[:, None]
+    eigenvalues *= np.where(rng.uniform(size=(n, 3)) < 0.05, -1.0, 1.0)
+    cov = np.einsum("kij,kj,klj->kil", q, eigenvalues, q)
+    cov[rng.uniform(size=n) < 0.01, 0, 1] = np.nan
+    cov[rng.uniform(size=n) < 0.01, 2, 2] = np.inf
+    cov[rng.uniform(size=n) < 0.02] = 0.0
+    expected = _eigenvalue_regularity(cov)
+    np.testing.assert_array_equal(_regular(cov), expected)
+    near = (log_condition > 11.5) & (log_condition < 12.5)
+    assert expected[near].any() and not expected[near].all()
