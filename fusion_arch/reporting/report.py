@@ -375,12 +375,17 @@ def _document(
 
 
 def _remove_stale_figures(out: Path, drawn: Sequence[Drawn]) -> list[str]:
-    """Delete the PNGs in ``out``/figures that this report did not draw (an earlier report's, into
-    the same folder, with other studies or figure names); the names removed, sorted."""
-    from fusion_arch.reporting.figures import FIGURES_DIR
+    """Delete the figures in ``out``/figures that this report did not draw (an earlier report's,
+    into the same folder, for other studies); only PNGs named as a report names its figures
+    (``<kind>.png``, ``<kind>--<study>.png``). The names removed, sorted."""
+    from fusion_arch.reporting.figures import FIGURE_KINDS, FIGURES_DIR
 
     kept = {Path(f.path).name for f in drawn}
-    stale = sorted(p.name for p in (out / FIGURES_DIR).glob("*.png") if p.name not in kept)
+    stale = sorted(
+        p.name
+        for p in (out / FIGURES_DIR).glob("*.png")
+        if p.name not in kept and p.stem.split("--", 1)[0] in FIGURE_KINDS
+    )
     for name in stale:
         (out / FIGURES_DIR / name).unlink()
     return stale

@@ -138,8 +138,10 @@ def test_a_report_into_an_earlier_reports_folder_removes_only_its_stale_figures(
     stale.write_bytes(b"\x89PNG")
     not_a_figure = figures / "notes.txt"
     not_a_figure.write_text("the user's", encoding="utf-8")
+    not_a_report_figure = figures / "photo_of_the_robot.png"
+    not_a_report_figure.write_bytes(b"\x89PNG")
     result = build_report(tmp_path / "sweep", tmp_path / "out")
-    assert not stale.exists() and not_a_figure.exists()
+    assert not stale.exists() and not_a_figure.exists() and not_a_report_figure.exists()
     assert sorted(p.name for p in figures.glob("*.png")) == sorted(
-        Path(f.path).name for f in result.figures
+        [not_a_report_figure.name, *(Path(f.path).name for f in result.figures)]
     )
