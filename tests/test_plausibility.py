@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cache
 
 import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 from hydra.utils import instantiate
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from fusion_arch.errors import ConfigError
 from fusion_arch.experiment import instantiate_dataset, run
@@ -19,8 +20,15 @@ from fusion_arch.plausibility import PlausibilityCheck, StreamLimits, implausibl
 from fusion_arch.simulation import simulate
 
 
+@cache
+def _composed(group: str, name: str) -> DictConfig:
+    """The option as Hydra composes it (a sensor grade may build on another's defaults list)."""
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return compose(config_name="config", overrides=[f"{group}={name}"])[group]
+
+
 def _load(group: str, name: str):
-    return instantiate(OmegaConf.load(config_dir() / group / f"{name}.yaml"), _convert_="all")
+    return instantiate(_composed(group, name), _convert_="all")
 
 
 def _options(group: str) -> list[str]:
