@@ -80,7 +80,8 @@ Methods (T: a stream's median sample period [s]):
 * **Compass** (with a gyro): the disagreement d(t) = compass − (initial heading + ∫ corrected
   gyro), unwrapped. White compass noise: consecutive differences have variance 2σ_c² + N²Δt, so
   σ_c² = (robust var(Δd) − N²Δt)/2. Disturbance: the structure function D(τ), the variance of
-  d(t+τ) − d(t), grows with τ while the disturbance decorrelates and saturates at its time scale τ_d,
+  d(t+τ) − d(t), grows with τ while the disturbance decorrelates and saturates at its time
+  scale τ_d,
   taken where D first reaches 90 % of its largest value; the compass-bias random walk that
   reaches that disagreement in τ_d is q = √((D(τ_d) − 2σ_c² − N²τ_d)/τ_d) [rad/√s]. A magnetic
   deflection is bounded, so b_compass is a first-order Gauss–Markov process
@@ -94,8 +95,9 @@ Methods (T: a stream's median sample period [s]):
   ``compass_bias_std_min_rad``.
   D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², the squared median absolute
   deviation about zero (Hampel 1974, JASA 69: 383–393; the variance itself for Gaussian
-  increments, so a stationary disturbance gets the same figure as from the mean). Magnetic disturbances are intermittent — large beside a parked car or a steel door,
-  nothing in between — and the mean of squares is then the few disturbed stretches': on
+  increments, so a stationary disturbance gets the same figure as from the mean). Magnetic
+  disturbances are intermittent — large beside a parked car or a steel door, nothing in
+  between — and the mean of squares is then the few disturbed stretches': on
   ``parking_lot_tour`` (runs 0–2) it sized σ_d at 10.5–12.5° with T = 31–63 s, and the filters'
   heading followed the gyro's drift between the cars. The median sizes the process on the
   typical stretch (6.2–9.6°, T = 63 s); the deflections beyond it are what the compass gate and

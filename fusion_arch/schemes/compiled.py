@@ -71,6 +71,7 @@ from fusion_arch.nav.compiled import (
 
 __all__ = [
     "SharedArguments",
+    "belief_arguments",
     "compass_arguments",
     "direct_filter_loop",
     "indirect_feedback_loop",
@@ -878,6 +879,14 @@ class SharedArguments:
     def finish(self, decisions) -> None:
         """The loop's compass decisions into ``decisions``."""
         decisions.accepted[...] = self.accepted
+
+
+def belief_arguments(belief, *extra: str) -> tuple[np.ndarray, ...]:
+    """(mean, covariance, the ``extra`` entries of ``belief.extra``) as contiguous float64
+    arrays: the state a loop takes in and hands back, in that order."""
+    return tuple(
+        contiguous(a) for a in (belief.mean, belief.covariance, *(belief.extra[n] for n in extra))
+    )
 
 
 def log_arguments(inputs) -> tuple[np.ndarray, ...]:

@@ -225,15 +225,7 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
             shared.log,
             shared.starts,
             shared.compass,
-            tuple(
-                contiguous(a)
-                for a in (
-                    belief.mean,
-                    belief.covariance,
-                    extra["smoothed_rate"],
-                    extra["smoothed_speed"],
-                )
-            ),
+            loops.belief_arguments(belief, "smoothed_rate", "smoothed_speed"),
             float(extra["nominal_track_width_m"]),
             np.ascontiguousarray(np.stack([means.start_time, means.duration], axis=1)),
             np.ascontiguousarray(np.stack([means.per_run[n] for n in _MEANS]), dtype=np.float64),

@@ -222,16 +222,7 @@ class IndirectScheme(FilteringScheme):
             shared.log,
             shared.starts,
             shared.compass,
-            tuple(
-                contiguous(a)
-                for a in (
-                    belief.mean,
-                    belief.covariance,
-                    extra["state"],
-                    extra["parameters"],
-                    extra["previous_rate"],
-                )
-            ),
+            loops.belief_arguments(belief, "state", "parameters", "previous_rate"),
             float(extra["nominal_track_width_m"]),
             np.array(
                 [
