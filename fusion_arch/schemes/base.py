@@ -37,8 +37,8 @@ in one vectorised pass); then, per filter interval (a block of navigation steps,
    pose advance); the record of the update follows.
 
 A scheme may also offer the whole loop as one compiled call (:meth:`FilteringScheme.compiled_loop`,
-``filter.compiled_loop``; :mod:`fusion_arch.schemes.compiled`: ``indirect_feedback`` and
-``direct_filter``), made of the same kernels and used only where none of the hooks it writes again
+``filter.compiled_loop``; :mod:`fusion_arch.schemes.compiled`: every filtering scheme),
+made of the same kernels and used only where none of the hooks it writes again
 is overridden; the Python loop (:meth:`FilteringScheme._python_loop`) is its reference.
 
 A scheme declares its kind, its state layout (named slices), the streams it uses and its
@@ -574,8 +574,8 @@ class FilteringScheme(Scheme):
         return self.finish(belief, estimate)
 
     # ------------------------------------------------------------------ the compiled loop
-    #: the scheme's compiled loop (``"indirect"``, ``"direct"``: :mod:`fusion_arch.schemes.
-    #: compiled`); None: the scheme has none
+    #: the scheme's compiled loop (``"indirect"``, ``"direct"``, ``"prefilter"``:
+    #: :mod:`fusion_arch.schemes.compiled`); None: the scheme has none
     compiled_loop_kind: ClassVar[str | None] = None
     #: the types of the core models that loop computes, in order
     compiled_loop_models: ClassVar[tuple[type, ...]] = ()

@@ -1,7 +1,10 @@
 """The one filtering loop as one compiled (numba) call per log, for the schemes that have one.
 
 :func:`indirect_feedback_loop` (``indirect_feedback``, ``invariant_ekf`` with ``invariant``,
-``indirect_feedforward`` with ``feedforward``) and :func:`direct_filter_loop` (``direct_filter``) run every filter interval of
+``indirect_feedforward`` with ``feedforward``), :func:`direct_filter_loop` (``direct_filter``)
+and :func:`direct_prefilter_loop` (``direct_prefilter``: its two filters' predict, the wheel
+and compass rows, the gate, the joint Schmidt update of :func:`~fusion_arch.filters.compiled.
+joint_update` and the covariance-weighted fusion with its position step) run every filter interval of
 :meth:`fusion_arch.schemes.base.FilteringScheme._estimate` — the Gauss–Markov decay,
 ``navigate``, ``predict``, the measurement models, the compass gate, the sequential update, the
 parameter projection, the correction and the records — by calling the compiled kernels the
@@ -48,13 +51,17 @@ import numpy as np
 from fusion_arch.filters.compiled import (
     finite_beliefs,
     gate_rows,
+    joint_update,
     sequential_rows_nis,
 )
 from fusion_arch.filters.consistency import chi2_gate_threshold
 from fusion_arch.jit import compiled, contiguous
 from fusion_arch.nav.compiled import (
+    _sinc,
+    _sinc_derivative,
     accelerometer_rows,
     compass_model_rows,
+    count_phase_transition,
     direct_compass_rows,
     direct_prediction,
     error_state_transition,
@@ -74,7 +81,9 @@ __all__ = [
     "belief_arguments",
     "compass_arguments",
     "direct_filter_loop",
+    "direct_prefilter_loop",
     "indirect_feedback_loop",
+    "interval_mean_arguments",
     "limit_arguments",
     "log_arguments",
     "output_arguments",
@@ -137,13 +146,11 @@ def _compass_samples(m, compass, runs):
 
 
 @compiled
-def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, accepted):
-    """The compass gate on the rows after ``core_rows`` (``filters.gating.gate_compass_rows``,
-    decisions into ``accepted`` (K, C) of the log) and the numpy backend's sequential update
-    (``update_rows``: variance 1 for rows without data; its NIS from the sequential
-    innovations, :func:`~fusion_arch.filters.compiled.sequential_rows_nis`, where
-    ``update_rows`` takes it from S = H P Hᵀ + R: the same to round-off). Returns (x, P, rows'
-    valid, NIS)."""
+def _gate_compass(y, h, r, ok, core_rows, P, c_field, samples, threshold, accepted):
+    """The compass gate on the rows after ``core_rows`` (``filters.gating.gate_compass_rows``;
+    P the prior covariance), its decisions written into ``accepted`` (K, C) of the log at the
+    block's ``samples``; returns the rows (y, h, ok) with every rejected row zeroed and
+    invalid."""
     runs, rows = y.shape
     count = rows - core_rows
     if count > 0:
@@ -152,13 +159,31 @@ def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, 
         for k in range(runs):
             for c in range(count):
                 accepted[k, samples[c]] = accept[k, c]
+    return y, h, ok
+
+
+@compiled
+def _row_variances(r, ok):
+    """(K, m) the rows' variances, 1 for rows without data (``MeasurementRows.noise_variances``:
+    their H is zero)."""
+    runs, rows = r.shape
     variances = np.empty((runs, rows))
     for k in range(runs):
         for i in range(rows):
             variances[k, i] = r[k, i] if ok[k, i] else 1.0
+    return variances
+
+
+@compiled
+def _gate_and_update(x, P, y, h, r, ok, core_rows, c_field, samples, threshold, accepted):
+    """:func:`_gate_compass`, then the numpy backend's sequential update (``update_rows``;
+    its NIS from the sequential innovations,
+    :func:`~fusion_arch.filters.compiled.sequential_rows_nis`, where ``update_rows`` takes it
+    from S = H P Hᵀ + R: the same to round-off). Returns (x, P, rows' valid, NIS)."""
+    y, h, ok = _gate_compass(y, h, r, ok, core_rows, P, c_field, samples, threshold, accepted)
     # the joint NIS from the sequential innovations (sequential_rows_nis: equal to
     # joint_statistics' to round-off), not from S formed and solved a second time
-    x, P, nis = sequential_rows_nis(x, P, y, h, variances)
+    x, P, nis = sequential_rows_nis(x, P, y, h, _row_variances(r, ok))
     return x, P, ok, nis
 
 
@@ -205,13 +230,27 @@ def _gauss_markov(x, P, nominal, duration, limits, total_state) -> None:
 @compiled
 def _record(kept, pose, P, parameters, first_parameter_column, ok, nis, records) -> None:
     """``Record.record`` of an update into row ``kept`` of the records (−1: not kept): the
-    pose covariance ``pose`` (K, 3, 3), parameters (K, 10) and their standard deviations (state
+    pose covariance ``pose`` (K, 3, 3), parameters (K, 10) and their variances (state
     columns of P from ``first_parameter_column``), the NIS where rows were used, and the number
-    used."""
+    used (:func:`_record_variances`)."""
+    if kept < 0:
+        return
+    runs, count = parameters.shape
+    variances = np.empty((runs, count))
+    for k in range(runs):
+        for i in range(count):
+            variances[k, i] = P[k, first_parameter_column + i, first_parameter_column + i]
+    _record_variances(kept, pose, parameters, variances, ok, nis, records)
+
+
+@compiled
+def _record_variances(kept, pose, parameters, variances, ok, nis, records) -> None:
+    """:func:`_record` with the parameters' ``variances`` (K, 10) given: standard deviations
+    √max(variance, 0)."""
     if kept < 0:
         return
     pose_covariance, kept_parameters, parameter_std, kept_nis, dof = records
-    for k in range(P.shape[0]):
+    for k in range(parameters.shape[0]):
         used = 0
         for i in range(ok.shape[1]):
             if ok[k, i]:
@@ -220,9 +259,8 @@ def _record(kept, pose, P, parameters, first_parameter_column, ok, nis, records)
             for j in range(3):
                 pose_covariance[k, kept, i, j] = pose[k, i, j]
         for i in range(parameters.shape[1]):
-            column = first_parameter_column + i
             kept_parameters[k, kept, i] = parameters[k, i]
-            parameter_std[k, kept, i] = math.sqrt(max(P[k, column, column], 0.0))
+            parameter_std[k, kept, i] = math.sqrt(max(variances[k, i], 0.0))
         kept_nis[k, kept] = nis[k] if used > 0 else np.nan
         dof[k, kept] = used
 
@@ -840,6 +878,306 @@ def direct_filter_loop(
     return x, P, smoothed_rate, smoothed_speed, healthy, hits
 
 
+#: the pre-filter's state columns (``schemes.direct_prefilter.PREFILTER_STATE``): position,
+#: the dead-reckoning filter (v, ω, θ_D, θ_D,s and its consider wheel calibration), the inertial
+#: filter (θ_I, θ_I,s, b_g, b_c, v_I, b_ax), then the four count phases
+_PX, _PY, _PV, _PW, _PTD, _PTDS, _PSL, _PSR, _PSD = range(9)
+_PTI, _PTIS, _PBG, _PBC, _PVI, _PBA = range(9, 15)
+_PREFILTER_CORE = 15
+
+
+@compiled
+def _prefilter_prediction(x, duration, means, have, scales, noise, raw_b, available_b, dt_b):
+    """(x⁻, F, Q) of ``DirectPrefilter.predict``: both filters' time updates over the interval
+    (no coupling), the count phases appended (``count_phase.with_count_phases``); x⁻ = F x plus
+    the corrected gyro and accelerometer integrals where the interval has them. ``noise``:
+    (q_a, q_α, N_g, gyro outage rate, N_a, accelerometer outage, walks of b_g, b_c, b_ax, the
+    count-phase variance)."""
+    runs, n = x.shape
+    F = np.zeros((runs, _PREFILTER_CORE, _PREFILTER_CORE))
+    Q = np.zeros((runs, _PREFILTER_CORE, _PREFILTER_CORE))
+    for k in range(runs):
+        for i in range(_PREFILTER_CORE):
+            F[k, i, i] = 1.0
+        F[k, _PTDS, _PTDS] = 0.0
+        F[k, _PTDS, _PTD] = 1.0
+        F[k, _PTIS, _PTIS] = 0.0
+        F[k, _PTIS, _PTI] = 1.0
+        gyro_ok, accel_ok = have[1, k], have[2, k]
+        F[k, _PTI, _PBG] = duration if gyro_ok else 0.0
+        F[k, _PVI, _PBA] = duration if accel_ok else 0.0
+        Q[k, _PV, _PV] = noise[0] ** 2 * duration
+        Q[k, _PW, _PW] = noise[1] ** 2 * duration
+        Q[k, _PTI, _PTI] = noise[2] ** 2 * duration if gyro_ok else (noise[3] * duration) ** 2
+        Q[k, _PBG, _PBG] = noise[6] ** 2 * duration
+        Q[k, _PBC, _PBC] = noise[7] ** 2 * duration
+        Q[k, _PVI, _PVI] = noise[4] ** 2 * duration if accel_ok else (noise[5] * duration) ** 2
+        Q[k, _PBA, _PBA] = noise[8] ** 2 * duration
+    F, Q = count_phase_transition(
+        F,
+        Q,
+        np.ascontiguousarray(raw_b[:, :, 0]),
+        np.ascontiguousarray(raw_b[:, :, 1]),
+        np.ascontiguousarray(available_b[:, :, 0]),
+        dt_b,
+        np.zeros((runs, 10)),
+        np.zeros(runs),
+        noise[9],
+        False,
+    )
+    prior = np.empty((runs, n))
+    for k in range(runs):
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += F[k, i, j] * x[k, j]
+            prior[k, i] = acc
+        if have[1, k]:
+            prior[k, _PTI] += scales[0, k] * means[2, k] * duration
+        if have[2, k]:
+            prior[k, _PVI] += scales[1, k] * means[3, k] * duration
+    return prior, F, Q
+
+
+@compiled
+def _prefilter_wheel_rows(x, nominal_track, duration, means, have, encoder_speed_std):
+    """(innovation, H, variance, valid) (K, 2) of ``DeadReckoningWheelSpeeds.measure``: raw
+    interval-mean wheel speeds r_L,R = (v ∓ ω b/2)/(1 + s_L,R) − (ε_e − ε_s)/ΔT (the phases where
+    the encoder covers the interval), invalid rows zero."""
+    runs, n = x.shape
+    y = np.zeros((runs, 2))
+    h = np.zeros((runs, 2, n))
+    r = np.empty((runs, 2))
+    ok = np.empty((runs, 2), dtype=np.bool_)
+    half_nominal = 0.5 * nominal_track
+    for k in range(runs):
+        valid = have[0, k]
+        variance = encoder_speed_std**2 * means[8, k]
+        per_second = 1.0 / duration if means[5, k] >= 1.0 - 1e-9 else 0.0
+        half = (1.0 + x[k, _PSD]) * half_nominal
+        for row in range(2):
+            r[k, row] = variance
+            ok[k, row] = valid
+            if not valid:
+                continue
+            sign = -1.0 if row == 0 else 1.0
+            scale = _PSL if row == 0 else _PSR
+            one = 1.0 + x[k, scale]
+            predicted = (x[k, _PV] + sign * x[k, _PW] * half) / one
+            h[k, row, _PV] = 1.0 / one
+            h[k, row, _PW] = sign * half / one
+            h[k, row, _PSD] = sign * x[k, _PW] * half_nominal / one
+            h[k, row, scale] = -predicted / one
+            start, end = _PREFILTER_CORE + row, _PREFILTER_CORE + 2 + row
+            h[k, row, start] = per_second
+            h[k, row, end] = -per_second
+            predicted -= per_second * (x[k, end] - x[k, start])
+            y[k, row] = means[row, k] - predicted
+    return y, h, r, ok
+
+
+@compiled
+def _prefilter_compass_rows(x, start_time, duration, times, headings, available, variance):
+    """(innovation, H, variance, valid) (K, C) of ``models.compass.CompassHeading`` on a
+    ``PrefilterContext``: the inertial heading θ_I,s + f (θ_I − θ_I,s), f = (t_c − t_s)/ΔT,
+    H = (1 − f) e_θI,s + f e_θI − e_bc, y = wrap(ψ_raw + b̂_c − θ_I(t_c)); unavailable rows zero
+    and invalid."""
+    runs, n = x.shape
+    count = times.shape[0]
+    y = np.zeros((runs, count))
+    h = np.zeros((runs, count, n))
+    r = np.full((runs, count), variance)
+    for k in range(runs):
+        for c in range(count):
+            if not available[k, c]:
+                continue
+            f = (times[c] - start_time) / duration
+            h[k, c, _PTIS] = 1.0 - f
+            h[k, c, _PTI] = f
+            h[k, c, _PBC] -= 1.0
+            heading = x[k, _PTIS] + f * (x[k, _PTI] - x[k, _PTIS])
+            y[k, c] = _wrap(headings[k, c] + x[k, _PBC] - heading)
+    return y, h, r, available.copy()
+
+
+@compiled
+def _prefilter_fusion(x, P, weights, duration):
+    """``DirectPrefilter.correct`` in place on one run's x (n,), P (n, n) and fusion weights
+    (2,) (heading, speed) of the last fusion: θ_D ← θ_D,s + ω ΔT (one row and one column
+    operation on P); the covariance weights w = P_II/(P_DD + P_II) of heading and speed; the
+    position along the arc of the fused speed and headings, M P Mᵀ through the two position
+    rows (M = I + m, m's columns v, v_I, θ_D,s, θ_I,s, θ_D, θ_I). Returns the fused heading at
+    the interval's end."""
+    n = x.shape[0]
+    x[_PTD] = x[_PTDS] + duration * x[_PW]
+    for j in range(n):
+        P[_PTD, j] = P[_PTDS, j] + duration * P[_PW, j]
+    for i in range(n):
+        P[i, _PTD] = P[i, _PTDS] + duration * P[i, _PW]
+    previous = weights[0]
+    heading_weight = P[_PTI, _PTI] / max(P[_PTD, _PTD] + P[_PTI, _PTI], 1e-300)
+    speed_weight = P[_PVI, _PVI] / max(P[_PV, _PV] + P[_PVI, _PVI], 1e-300)
+    heading_start = previous * x[_PTDS] + (1.0 - previous) * x[_PTIS]
+    heading_end = heading_weight * x[_PTD] + (1.0 - heading_weight) * x[_PTI]
+    speed = speed_weight * x[_PV] + (1.0 - speed_weight) * x[_PVI]
+    distance, turn = speed * duration, heading_end - heading_start
+    half = 0.5 * turn
+    along = heading_start + half
+    c, s = math.cos(along), math.sin(along)
+    sinc = _sinc(half)
+    d_distance = (sinc * c, sinc * s)
+    d_heading = (-distance * sinc * s, distance * sinc * c)
+    derivative = _sinc_derivative(half)
+    d_turn = (
+        distance * (0.5 * derivative * c - 0.5 * sinc * s),
+        distance * (0.5 * derivative * s + 0.5 * sinc * c),
+    )
+    columns = (_PV, _PVI, _PTDS, _PTIS, _PTD, _PTI)
+    m = np.zeros((2, 6))
+    for i in range(2):
+        m[i, 0] = d_distance[i] * (duration * speed_weight)
+        m[i, 1] = d_distance[i] * (duration * (1.0 - speed_weight))
+        m[i, 2] = (d_heading[i] - d_turn[i]) * previous
+        m[i, 3] = (d_heading[i] - d_turn[i]) * (1.0 - previous)
+        m[i, 4] = d_turn[i] * heading_weight
+        m[i, 5] = d_turn[i] * (1.0 - heading_weight)
+    factor = distance * sinc
+    x[_PX] += factor * c
+    x[_PY] += factor * s
+    rows = np.empty((2, n))
+    for i in range(2):
+        for j in range(n):
+            acc = 0.0
+            for e in range(6):
+                acc += m[i, e] * P[columns[e], j]
+            rows[i, j] = acc
+    for i in range(2):
+        for j in range(n):
+            P[i, j] += rows[i, j]
+    added = np.empty((n, 2))
+    for j in range(n):
+        for i in range(2):
+            acc = 0.0
+            for e in range(6):
+                acc += P[j, columns[e]] * m[i, e]
+            added[j, i] = acc
+    for j in range(n):
+        for i in range(2):
+            P[j, i] += added[j, i]
+    weights[0], weights[1] = heading_weight, speed_weight
+    return heading_end
+
+
+@compiled
+def direct_prefilter_loop(
+    log,
+    starts,
+    compass,
+    belief,
+    nominal_track,
+    intervals,
+    interval_means,
+    interval_available,
+    process_noise,
+    scales,
+    encoder_speed_std,
+    compass_model,
+    consider,
+    parameter_columns,
+    limits,
+    outputs,
+    records,
+):
+    """Every filter interval of a ``direct_prefilter`` run (module docstring).
+
+    ``log``, ``starts``, ``compass``, ``limits``, ``outputs``, ``records`` as for
+    :func:`direct_filter_loop` (the output track on the update grid), and its interval means
+    ``intervals``, ``interval_means``, ``interval_available``; ``belief`` (mean (K, 19),
+    covariance, fusion weights (K, 2), prior parameters (K, 10)). ``process_noise``: the
+    figures of :func:`_prefilter_prediction`; ``scales`` (2, K) the gyro's and the
+    accelerometer's 1 + s at their prior means; ``encoder_speed_std`` [m/s]; ``compass_model``
+    (variance [rad²], χ² gate threshold or −1); ``consider`` (19,) the Schmidt consider states
+    of the joint update (``filters.compiled.joint_update``); ``parameter_columns`` (P, 2) the
+    (parameter index, state column) of the parameters the state holds (the others are recorded
+    at their prior mean with variance 0).
+
+    Returns the final (mean, covariance, weights), (K,) healthy and (K,) bound hits."""
+    x, P, weights, prior = belief
+    x, P, weights = x.copy(), P.copy(), weights.copy()
+    runs, n = x.shape
+    healthy = np.ones(runs, dtype=np.bool_)
+    hits = np.zeros(runs, dtype=np.int64)
+    no_nominal = np.zeros((runs, prior.shape[1]))
+    pose_out, degraded_out, accepted, output_position, record_position = outputs
+    pose = np.empty((runs, 3, 3))
+    parameters = np.empty_like(prior)
+    variances = np.empty_like(prior)
+    for m in range(starts.shape[0] - 1):
+        a, b = starts[m], starts[m + 1]
+        raw_b, available_b, dt_b, _, _ = _block(log, a, b)
+        start_time, duration = intervals[m, 0], intervals[m, 1]
+        means = np.ascontiguousarray(interval_means[:, :, m])
+        have = np.ascontiguousarray(interval_available[:, :, m])
+        _gauss_markov(x, P, no_nominal, duration, limits, True)
+        x, F, Q = _prefilter_prediction(
+            x, duration, means, have, scales, process_noise, raw_b, available_b, dt_b
+        )
+        for k in range(runs):
+            _sparse_covariance_predict(P, F, Q, k)
+        w_y, w_h, w_r, w_ok = _prefilter_wheel_rows(
+            x, nominal_track, duration, means, have, encoder_speed_std
+        )
+        c_time, c_heading, c_available, c_field, samples = _compass_samples(m, compass, runs)
+        c_y, c_h, c_r, c_ok = _prefilter_compass_rows(
+            x, start_time, duration, c_time, c_heading, c_available, compass_model[0]
+        )
+        rows = 2 + samples.shape[0]
+        y, h = np.empty((runs, rows)), np.empty((runs, rows, n))
+        r, ok = np.empty((runs, rows)), np.empty((runs, rows), dtype=np.bool_)
+        first = _append_rows(y, h, r, ok, 0, w_y, w_h, w_r, w_ok)
+        _append_rows(y, h, r, ok, first, c_y, c_h, c_r, c_ok)
+        y, h, ok = _gate_compass(y, h, r, ok, 2, P, c_field, samples, compass_model[1], accepted)
+        variance = _row_variances(r, ok)
+        noise = np.zeros((runs, rows, rows))
+        for k in range(runs):
+            for i in range(rows):
+                noise[k, i, i] = variance[k, i]
+        x, P, _, nis, _ = joint_update(x, P, y, h, noise, consider, False, 0.0)
+        healthy &= finite_beliefs(x, P, 1e-12)
+        _project(x, no_nominal, limits, hits)
+        row = output_position[m]
+        for k in range(runs):
+            heading_end = _prefilter_fusion(x[k], P[k], weights[k], duration)
+            if row >= 0:
+                pose_out[k, row, 0] = x[k, _PX]
+                pose_out[k, row, 1] = x[k, _PY]
+                pose_out[k, row, 2] = _wrap(heading_end)
+                degraded_out[k, row] = not (have[0, k] and have[1, k])
+        kept = record_position[m]
+        if kept < 0:
+            continue
+        for k in range(runs):
+            w = weights[k, 0]
+            for i in range(2):
+                for j in range(2):
+                    pose[k, i, j] = P[k, i, j]
+                fused = w * P[k, i, _PTD] + (1.0 - w) * P[k, i, _PTI]
+                pose[k, i, 2] = fused
+                pose[k, 2, i] = w * P[k, _PTD, i] + (1.0 - w) * P[k, _PTI, i]
+            on_td = w * P[k, _PTD, _PTD] + (1.0 - w) * P[k, _PTI, _PTD]
+            on_ti = w * P[k, _PTD, _PTI] + (1.0 - w) * P[k, _PTI, _PTI]
+            pose[k, 2, 2] = w * on_td + (1.0 - w) * on_ti
+            for i in range(prior.shape[1]):
+                parameters[k, i] = prior[k, i]
+                variances[k, i] = 0.0
+            for e in range(parameter_columns.shape[0]):
+                index, column = parameter_columns[e, 0], parameter_columns[e, 1]
+                parameters[k, index] = x[k, column]
+                variances[k, index] = P[k, column, column]
+        _record_variances(kept, pose, parameters, variances, ok, nis, records)
+    return x, P, weights, healthy, hits
+
+
 # ------------------------------------------------------------------ the loops' arguments
 @dataclass(frozen=True)
 class SharedArguments:
@@ -886,6 +1224,36 @@ def belief_arguments(belief, *extra: str) -> tuple[np.ndarray, ...]:
     arrays: the state a loop takes in and hands back, in that order."""
     return tuple(
         contiguous(a) for a in (belief.mean, belief.covariance, *(belief.extra[n] for n in extra))
+    )
+
+
+#: the per-run interval means the direct loops take, in their order
+#: (``nav.direct_model.IntervalMeans.per_run``), and the availability flags
+_INTERVAL_MEANS = (
+    "encoder_left",
+    "encoder_right",
+    "gyro_rate",
+    "accel_x",
+    "accel_y",
+    "encoder_coverage",
+    "gyro_coverage",
+    "accel_coverage",
+    "encoder_sample_factor",
+)
+_INTERVAL_AVAILABLE = ("encoder_available", "gyro_available", "accel_available")
+
+
+def interval_mean_arguments(means) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(intervals (M, 2) (start time, duration), means (9, K, M) in :data:`_INTERVAL_MEANS`
+    order, available (3, K, M)) of the direct schemes' ``IntervalMeans``."""
+    return (
+        np.ascontiguousarray(np.stack([means.start_time, means.duration], axis=1)),
+        np.ascontiguousarray(
+            np.stack([means.per_run[n] for n in _INTERVAL_MEANS]), dtype=np.float64
+        ),
+        np.ascontiguousarray(
+            np.stack([means.per_run[n] for n in _INTERVAL_AVAILABLE]), dtype=np.bool_
+        ),
     )
 
 
@@ -982,7 +1350,8 @@ def _positions(kept, size: int) -> np.ndarray:
 @functools.cache
 def warm_up(loop: str) -> None:
     """Load (or compile: ≈ 30 s each on the 2-core machine, then cached on disk) the loop
-    ``"indirect"`` (:func:`indirect_feedback_loop`) or ``"direct"`` (:func:`direct_filter_loop`)
+    ``"indirect"`` (:func:`indirect_feedback_loop`), ``"direct"`` (:func:`direct_filter_loop`)
+    or ``"prefilter"`` (:func:`direct_prefilter_loop`)
     once per process, outside any timed region, with the argument types the schemes pass."""
     k, t, f = 1, 2, np.zeros
     log = (f((k, t, 5)), np.ones((k, t, 3), dtype=np.bool_), np.ones(t), np.arange(1.0, t + 1.0))
@@ -1057,5 +1426,32 @@ def warm_up(loop: str) -> None:
             records,
             0.5,
         )
+    elif loop == "prefilter":
+        outputs = (
+            f((k, 1, 3)),
+            np.zeros((k, 1), dtype=np.bool_),
+            accepted,
+            positions[:1],
+            positions[:1],
+        )
+        direct_prefilter_loop(
+            log,
+            starts,
+            compass,
+            (f((k, 19)), np.eye(19)[None].copy(), np.full((k, 2), 0.5), f((k, 10))),
+            0.5,
+            np.array([[0.0, 2.0]]),
+            f((9, k, 1)),
+            np.ones((3, k, 1), dtype=np.bool_),
+            np.ones(10),
+            np.ones((2, k)),
+            1e-2,
+            np.array([1e-4, -1.0]),
+            np.zeros(19, dtype=np.bool_),
+            np.zeros((0, 2), dtype=np.int64),
+            limits,
+            outputs,
+            records,
+        )
     else:
-        raise ValueError(f"unknown compiled loop {loop!r}; allowed: indirect, direct")
+        raise ValueError(f"unknown compiled loop {loop!r}; allowed: indirect, direct, prefilter")

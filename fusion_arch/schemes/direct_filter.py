@@ -66,19 +66,6 @@ from fusion_arch.schemes.base import (
 from fusion_arch.tuning import Tuning
 
 _PARAMETERS = TOTAL_STATE.group("parameters")
-#: the per-run interval means the compiled loop takes, in its order
-_MEANS = (
-    "encoder_left",
-    "encoder_right",
-    "gyro_rate",
-    "accel_x",
-    "accel_y",
-    "encoder_coverage",
-    "gyro_coverage",
-    "accel_coverage",
-    "encoder_sample_factor",
-)
-_AVAILABLE = ("encoder_available", "gyro_available", "accel_available")
 
 
 class DirectFilter(IntervalMeansPlan, FilteringScheme):
@@ -211,7 +198,6 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
         from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
 
         shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
-        means = belief.extra["interval_means"]
         wheels, gyro, accelerometer, compass = self.core_models
         extra = belief.extra
         (
@@ -227,9 +213,7 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
             shared.compass,
             loops.belief_arguments(belief, "smoothed_rate", "smoothed_speed"),
             float(extra["nominal_track_width_m"]),
-            np.ascontiguousarray(np.stack([means.start_time, means.duration], axis=1)),
-            np.ascontiguousarray(np.stack([means.per_run[n] for n in _MEANS]), dtype=np.float64),
-            np.ascontiguousarray(np.stack([means.per_run[n] for n in _AVAILABLE]), dtype=np.bool_),
+            *loops.interval_mean_arguments(extra["interval_means"]),
             np.array(
                 [
                     self.process_noise.jerk_density,

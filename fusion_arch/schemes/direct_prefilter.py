@@ -39,6 +39,10 @@ this architecture).
 
 The output pose is (p, θ_F) with its covariance. Every update is joint: a Schmidt update of
 one component at a time is not the joint one.
+
+The loop runs as one compiled call (:func:`fusion_arch.schemes.compiled.direct_prefilter_loop`,
+``filter.compiled_loop=true``); the hooks below are its reference, held to it to 1e-9 by
+``tests/schemes/test_compiled_loop.py``.
 """
 
 from __future__ import annotations
@@ -51,7 +55,9 @@ import numpy as np
 
 from fusion_arch.angles import wrap_angle
 from fusion_arch.filters.base import UpdateResult
+from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
 from fusion_arch.models.base import MeasurementModel, MeasurementRows, StateLayout
 from fusion_arch.models.compass import CompassHeading
@@ -60,6 +66,7 @@ from fusion_arch.models.count_phase import (
     PHASE_NAMES,
     START,
     initial_covariance,
+    phase_variance,
     with_count_phases,
 )
 from fusion_arch.nav.arc import arc_displacement, arc_displacement_jacobian
@@ -73,6 +80,7 @@ from fusion_arch.schemes.base import (
     Interval,
     IntervalMeansPlan,
     Output,
+    Record,
 )
 from fusion_arch.tuning import Tuning
 
@@ -118,6 +126,8 @@ X, Y, V, W, TD, TDS, SL, SR, SD, TI, TIS, BG, BC, VI, BA = range(15)
 N = PREFILTER_STATE.size
 _PHASES = PREFILTER_STATE.group("count_phases")
 _CONSIDER = tuple(int(i) for i in PREFILTER_STATE.group("consider"))
+#: the sensor parameters the state holds (estimated, or carried as consider states)
+_ESTIMATED = PREFILTER_STATE.groups["parameters"]
 
 
 @dataclass(frozen=True)
@@ -200,6 +210,9 @@ class DeadReckoningWheelSpeeds(MeasurementModel):
 class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
     """Separate dead-reckoning and inertial filters, fused by their covariances."""
 
+    compiled_loop_kind = "prefilter"
+    compiled_loop_models = (DeadReckoningWheelSpeeds, CompassHeading)
+
     kind: ClassVar[str] = "direct"
     layout = PREFILTER_STATE
     required_streams: ClassVar[tuple[str, ...]] = ("encoders",)
@@ -256,7 +269,7 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         variance[[X, Y]] = pos_std**2
         variance[[TD, TDS, TI, TIS]] = head_std**2
         variance[V], variance[W], variance[VI] = v_std**2, w_std**2, v_std**2
-        for name in ("s_left", "s_right", "s_track", "b_gyro", "b_compass", "b_acc_x"):
+        for name in _ESTIMATED:
             x[:, _I[name]] = prior[:, PARAMETER_INDEX[name]]
             variance[_I[name]] = prior_std[PARAMETER_INDEX[name]] ** 2
         p0 = np.diag(variance)
@@ -388,11 +401,93 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         prior variance), every other parameter at its prior mean with variance 0."""
         parameters = belief.extra["prior"].copy()
         variances = np.zeros_like(parameters)
-        for name in ("s_left", "s_right", "s_track", "b_gyro", "b_compass", "b_acc_x"):
+        for name in _ESTIMATED:
             column = _I[name]
             parameters[:, PARAMETER_INDEX[name]] = belief.mean[:, column]
             variances[:, PARAMETER_INDEX[name]] = belief.covariance[:, column, column]
         return parameters, variances
+
+    # ------------------------------------------------------------ the compiled loop
+    def _compiled_run(
+        self,
+        gating: CompassGate,
+        belief: Belief,
+        inputs: NavInputs,
+        blocks: Sequence[slice],
+        decisions: CompassDecisions,
+        output: Output,
+        record: Record,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`fusion_arch.schemes.compiled.direct_prefilter_loop`."""
+        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
+
+        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
+        extra = belief.extra
+        prior = extra["prior"]
+        walk = self.tuning.random_walk()
+        consider = np.zeros(PREFILTER_STATE.size, dtype=np.bool_)
+        consider[list(_CONSIDER)] = True
+        mean, covariance, weights, _ = loops.belief_arguments(belief, "weights", "prior")
+        (
+            belief.mean,
+            belief.covariance,
+            extra["weights"],
+            healthy,
+            hits,
+        ) = loops.direct_prefilter_loop(
+            shared.log,
+            shared.starts,
+            shared.compass,
+            (mean, covariance, weights, contiguous(prior)),
+            float(extra["nominal_track_width_m"]),
+            *loops.interval_mean_arguments(extra["interval_means"]),
+            np.array(
+                [
+                    self.acceleration,
+                    self.angular_acceleration,
+                    self.tuning.gyro_noise_density,
+                    self.gyro_outage_rate,
+                    self.tuning.accel_noise_density,
+                    self.accelerometer_outage,
+                    walk[PARAMETER_INDEX["b_gyro"]],
+                    walk[PARAMETER_INDEX["b_compass"]],
+                    walk[PARAMETER_INDEX["b_acc_x"]],
+                    phase_variance(self.tuning.encoder_tick_m),
+                ],
+                dtype=np.float64,
+            ),
+            np.ascontiguousarray(
+                1.0 + prior[:, [PARAMETER_INDEX["s_gyro"], PARAMETER_INDEX["s_acc_x"]]].T
+            ),
+            float(self.core_models[0].encoder_speed_std),
+            np.array([self.core_models[1].variance, shared.threshold], dtype=np.float64),
+            consider,
+            np.array([[PARAMETER_INDEX[name], _I[name]] for name in _ESTIMATED], dtype=np.int64),
+            shared.limits,
+            shared.outputs,
+            shared.records,
+        )
+        shared.finish(decisions)
+        return healthy, hits
+
+
+#: what :func:`fusion_arch.schemes.compiled.direct_prefilter_loop` writes again
+DirectPrefilter.compiled_loop_hooks = (
+    (IntervalMeansPlan, ("plan",)),
+    (
+        DirectPrefilter,
+        (
+            "start",
+            "predict",
+            "_update",
+            "correct",
+            "output_times",
+            "output_pose_covariance",
+            "output_parameters",
+        ),
+    ),
+    (FilteringScheme, ("navigate", "filter_rows", "_gauss_markov_step", "finish")),
+)
 
 
 def _linear_map(

@@ -47,7 +47,13 @@ def _scheme(
 
 
 #: the schemes with a compiled loop
-COMPILED = ("indirect_feedback", "direct_filter", "invariant_ekf", "indirect_feedforward")
+COMPILED = (
+    "indirect_feedback",
+    "direct_filter",
+    "invariant_ekf",
+    "indirect_feedforward",
+    "direct_prefilter",
+)
 
 
 def _assert_same_estimate(log, name: str, **options) -> None:
