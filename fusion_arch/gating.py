@@ -53,6 +53,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fusion_arch.errors import ConfigError
+from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
 
 #: [deg] (b) of the stuck-value test: the compass–field disagreement no healthy compass reaches.
@@ -211,9 +212,7 @@ def _repeated_while_turning(
         from fusion_arch.filters.compiled import repeated_while_turning  # numba: on first use
 
         return repeated_while_turning(
-            np.ascontiguousarray(heading, dtype=np.float64),
-            np.ascontiguousarray(field_heading, dtype=np.float64),
-            float(tolerance),
+            contiguous(heading), contiguous(field_heading), float(tolerance)
         )
     runs, samples = heading.shape
     stuck = np.zeros((runs, samples), dtype=bool)

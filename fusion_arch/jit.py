@@ -40,10 +40,14 @@ def compiled(function: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def contiguous(array: Any, dtype: Any = np.float64) -> np.ndarray:
-    """``array`` as a C-contiguous array of ``dtype`` (float64 by default; a copy only where
-    needed): the layout the compiled kernels are called with, so one compiled version serves
-    every call."""
-    return np.ascontiguousarray(array, dtype=dtype)
+    """``array`` as a writable C-contiguous array of ``dtype`` (float64 by default; a copy only
+    where needed): the layout the compiled kernels are called with, so one compiled version
+    serves every call. Writable too, because numba types a read-only array apart: the log a
+    worker reuses from the previous job (``fusion_arch.pipeline``) holds read-only arrays, and
+    its compass headings made every compiled loop compile (or load) a second version inside the
+    first timed run of each worker (12–23 s of a job's ``scheme_cpu_s`` after a cache reset)."""
+    out = np.ascontiguousarray(array, dtype=dtype)
+    return out if out.flags.writeable else out.copy()
 
 
 def settle_heap() -> None:

@@ -136,3 +136,37 @@ def test_a_compiled_loop_is_used_only_where_it_reproduces_the_python_loop(name: 
         _scheme(name, True, sequential_update=False),
     ):
         assert other.compiled_loop(other.gating) is None
+
+
+#: each scheme's compiled loop (fusion_arch.schemes.compiled)
+LOOPS = {
+    "indirect_feedback": "indirect_feedback_loop",
+    "invariant_ekf": "indirect_feedback_loop",
+    "indirect_feedforward": "indirect_feedback_loop",
+    "direct_filter": "direct_filter_loop",
+    "direct_prefilter": "direct_prefilter_loop",
+}
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_timed_runs_use_the_compiled_version_prepare_loaded_also_on_a_frozen_log(name: str) -> None:
+    """A worker reuses the previous job's simulation with its arrays frozen
+    (``pipeline._read_only``); numba types a read-only array apart, so without the writable
+    conversion (``jit.contiguous``) each loop compiled (or loaded) a second version inside the
+    first timed run. Neither a fresh nor a frozen log may need a version ``prepare`` did not
+    load, and both give the same Estimate."""
+    from fusion_arch.pipeline import _read_only
+    from fusion_arch.schemes import compiled as loops
+
+    log = simulated("paper_corridor", "mems_2012", 2)
+    scheme = _scheme(name, True)  # the paper study's field-strength gate
+    scheme.prepare()  # loads the loop's one version (warm_up), outside any timed run
+    loop = getattr(loops, LOOPS[name])
+    versions = len(loop.signatures)
+    expected = scheme.run(log)
+    frozen = simulated("paper_corridor", "mems_2012", 2)
+    _read_only(frozen, {})
+    assert not frozen.streams["compass"].values.flags.writeable
+    actual = scheme.run(frozen)
+    assert len(loop.signatures) == versions
+    np.testing.assert_array_equal(actual.pose, expected.pose)
