@@ -32,6 +32,8 @@ from typing import Any
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
+from fusion_arch.log import Truth
+from fusion_arch.scenarios.magnetic import MagneticEnvironment
 from fusion_arch.sensors.base import Draw, SensorModel, SimulationInput, check_nonnegative, quantize
 from fusion_arch.truth_sampling import pose_at
 
@@ -126,26 +128,8 @@ class ElectronicCompass(SensorModel):
 
     def _ahrs_heading(self, inputs: SimulationInput, instant: np.ndarray) -> np.ndarray:
         """θ + δ̄ at ``instant`` (module docstring), δ̄ low-passed on the truth grid."""
-        truth, environment = inputs.truth, inputs.environment
-        pose = truth.pose
-        magnetic = environment.heading_from_body_field(environment.field_body(pose).reshape(-1, 3))
-        deflection = wrap_angle(magnetic - pose[:, 2])
-        decay = np.exp(-np.diff(truth.t) / self.ahrs_time_constant_s)
-        low_passed = np.empty_like(deflection)
-        low_passed[0] = deflection[0]
-        # δ̄[k+1] = a·δ̄[k] + (1 − a)·δ[k]: a first-order recursion (scipy.signal.lfilter needs a
-        # constant step; the truth grid's steps are equal only up to rounding)
-        if np.allclose(decay, decay[0], rtol=0, atol=1e-12):
-            from scipy.signal import lfilter
-
-            a = float(decay[0])
-            low_passed[1:], _ = lfilter(
-                [1.0 - a], [1.0, -a], deflection[:-1], zi=[a * deflection[0]]
-            )
-        else:
-            for k, a in enumerate(decay):
-                low_passed[k + 1] = a * low_passed[k] + (1.0 - a) * deflection[k]
-        heading = np.unwrap(pose[:, 2]) + low_passed
+        truth = inputs.truth
+        heading = _AHRS_GRID.get(truth, inputs.environment, self.ahrs_time_constant_s)
         return wrap_angle(np.interp(instant, truth.t, heading))
 
     def _run_draws(self, n: int) -> list[Draw]:
@@ -164,3 +148,58 @@ class ElectronicCompass(SensorModel):
         )
         values = wrap_angle(quantize(wrap_angle(heading), self.resolution_rad))
         return values[:, :, None], {}
+
+
+def _ahrs_grid_heading(
+    truth: Truth, environment: MagneticEnvironment, time_constant_s: float
+) -> np.ndarray:
+    """unwrap(θ) + δ̄ on the truth grid: the deflection δ = wrap(ψ_magnetic − θ) of the truth
+    poses, low-passed by the AHRS's first-order filter of ``time_constant_s``."""
+    pose = truth.pose
+    magnetic = environment.heading_from_body_field(environment.field_body(pose).reshape(-1, 3))
+    deflection = wrap_angle(magnetic - pose[:, 2])
+    decay = np.exp(-np.diff(truth.t) / time_constant_s)
+    low_passed = np.empty_like(deflection)
+    low_passed[0] = deflection[0]
+    # δ̄[k+1] = a·δ̄[k] + (1 − a)·δ[k]: a first-order recursion (scipy.signal.lfilter needs a
+    # constant step; the truth grid's steps are equal only up to rounding)
+    if np.allclose(decay, decay[0], rtol=0, atol=1e-12):
+        from scipy.signal import lfilter
+
+        a = float(decay[0])
+        low_passed[1:], _ = lfilter([1.0 - a], [1.0, -a], deflection[:-1], zi=[a * deflection[0]])
+    else:
+        for k, a in enumerate(decay):
+            low_passed[k + 1] = a * low_passed[k] + (1.0 - a) * deflection[k]
+    return np.unwrap(pose[:, 2]) + low_passed
+
+
+class _LastTruthGrid:
+    """:func:`_ahrs_grid_heading` of the last truth it was asked for, kept: it depends on the
+    truth, the environment and the time constant only, never on a run, and a job simulates its
+    runs chunk by chunk on one :class:`~fusion_arch.log.Truth` (``fusion_arch.pipeline``) — a
+    held-out-like job of one-run chunks computed it 20 times, ≈ 90 % of each run's sensor
+    simulation. The entry holds the truth itself, so the identity it is matched by cannot pass
+    to another object while it is kept; one entry, so memory is one truth-grid array."""
+
+    def __init__(self) -> None:
+        self._key: tuple[Truth, MagneticEnvironment, float] | None = None
+        self._value: np.ndarray | None = None
+
+    def get(self, truth: Truth, environment: MagneticEnvironment, time_constant_s: float):
+        key = self._key
+        if (
+            key is None
+            or key[0] is not truth
+            or key[1] != environment
+            or key[2] != time_constant_s
+            or self._value is None
+        ):
+            self._key, self._value = None, None
+            value = _ahrs_grid_heading(truth, environment, time_constant_s)
+            value.flags.writeable = False
+            self._key, self._value = (truth, environment, time_constant_s), value
+        return self._value
+
+
+_AHRS_GRID = _LastTruthGrid()

@@ -129,6 +129,42 @@ def test_an_ahrs_heading_is_the_first_order_low_pass_of_the_deflection(truth_bui
     assert np.max(np.abs(low)) < 0.8 * np.max(np.abs(delta))  # … the AHRS less, and later
 
 
+def test_the_kept_ahrs_grid_serves_only_its_own_truth_environment_and_time_constant(
+    truth_builder,
+) -> None:
+    """The AHRS heading on the truth grid is kept for the last truth (``compass._AHRS_GRID``: a
+    job's one-run chunks share it); asked again it is the same array, and for another truth,
+    environment or time constant it is computed afresh — equal to a computation with the cache
+    emptied, unequal to the kept one."""
+    from fusion_arch.sensors import compass
+
+    def fresh(truth, environment, tau):
+        compass._AHRS_GRID = compass._LastTruthGrid()
+        return compass._AHRS_GRID.get(truth, environment, tau)
+
+    truth = truth_builder(20.0, speed_m_per_s=0.5, omega_rad_per_s=0.05, initial_pose=(-5, 0, 0))
+    other_truth = truth_builder(
+        20.0, speed_m_per_s=0.6, omega_rad_per_s=0.05, initial_pose=(-5, 0, 0)
+    )
+    near = MagneticEnvironment(
+        dipoles=(Dipole(position_m=(0.0, 1.5, 0.4), moment_Am2=(-300.0, 200.0, -100.0)),)
+    )
+    far = MagneticEnvironment(
+        dipoles=(Dipole(position_m=(0.0, 3.0, 0.4), moment_Am2=(-300.0, 200.0, -100.0)),)
+    )
+    cases = [(truth, near, 3.0), (other_truth, near, 3.0), (truth, far, 3.0), (truth, near, 9.0)]
+    expected = [fresh(*case).copy() for case in cases]
+    compass._AHRS_GRID = compass._LastTruthGrid()
+    kept = compass._AHRS_GRID.get(*cases[0])
+    assert compass._AHRS_GRID.get(*cases[0]) is kept
+    for case, value in zip(cases[1:], expected[1:], strict=True):
+        got = compass._AHRS_GRID.get(*case)
+        assert got is not kept
+        np.testing.assert_array_equal(got, value)
+        assert got.shape != expected[0].shape or not np.array_equal(got, expected[0])
+    np.testing.assert_array_equal(compass._AHRS_GRID.get(*cases[0]), expected[0])
+
+
 @pytest.mark.parametrize("still_reads_zero", [False, True])
 def test_a_wheel_controller_reports_zero_while_the_wheels_stand_still(
     truth_builder, still_reads_zero: bool
