@@ -427,7 +427,6 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         walk = self.tuning.random_walk()
         consider = np.zeros(PREFILTER_STATE.size, dtype=np.bool_)
         consider[list(_CONSIDER)] = True
-        mean, covariance, weights, _ = loops.belief_arguments(belief, "weights", "prior")
         (
             belief.mean,
             belief.covariance,
@@ -438,7 +437,7 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
             shared.log,
             shared.starts,
             shared.compass,
-            (mean, covariance, weights, contiguous(prior)),
+            loops.belief_arguments(belief, "weights", "prior"),
             float(extra["nominal_track_width_m"]),
             *loops.interval_mean_arguments(extra["interval_means"]),
             np.array(
@@ -456,9 +455,7 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
                 ],
                 dtype=np.float64,
             ),
-            np.ascontiguousarray(
-                1.0 + prior[:, [PARAMETER_INDEX["s_gyro"], PARAMETER_INDEX["s_acc_x"]]].T
-            ),
+            contiguous(1.0 + prior[:, [PARAMETER_INDEX["s_gyro"], PARAMETER_INDEX["s_acc_x"]]].T),
             float(self.core_models[0].encoder_speed_std),
             np.array([self.core_models[1].variance, shared.threshold], dtype=np.float64),
             consider,
