@@ -60,8 +60,8 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from types import MappingProxyType
-from typing import Any, ClassVar
+from types import MappingProxyType, ModuleType
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -84,6 +84,9 @@ from fusion_arch.nav.parameter_bounds import ParameterBounds
 from fusion_arch.nav.parameters import PARAMETER_NAMES
 from fusion_arch.nav.preintegration import NavInputs, filter_blocks, preintegrate
 from fusion_arch.tuning import Tuning
+
+if TYPE_CHECKING:  # numba: the compiled module is imported on first use
+    from fusion_arch.schemes.compiled import SharedArguments
 
 #: Scheme kinds (see the module docstring).
 KINDS = ("direct", "indirect", "baseline")
@@ -626,8 +629,23 @@ class FilteringScheme(Scheme):
         output: Output,
         record: Record,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The call of the scheme's compiled loop (a scheme with a :attr:`compiled_loop_kind`
-        implements it)."""
+        """The compiled loop over the loop's shared arguments
+        (:class:`~fusion_arch.schemes.compiled.SharedArguments`): the scheme's own call
+        (:meth:`_call_compiled_loop`), then the loop's compass decisions into ``decisions``."""
+        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
+
+        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
+        healthy, hits = self._call_compiled_loop(loops, shared, belief)
+        shared.finish(decisions)
+        return healthy, hits
+
+    def _call_compiled_loop(
+        self, loops: ModuleType, shared: SharedArguments, belief: Belief
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The call of the scheme's compiled loop in ``loops`` (:mod:`fusion_arch.schemes.
+        compiled`) with the ``shared`` arguments and its own figures, ``belief`` updated in
+        place; returns (K,) healthy and (K,) bound hits. A scheme with a
+        :attr:`compiled_loop_kind` implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no compiled loop")
 
     def overrides_none_of(self, hooks: Sequence[tuple[type, Sequence[str]]]) -> bool:

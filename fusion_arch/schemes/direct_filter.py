@@ -20,11 +20,11 @@ within a second; parameter random walks from the sensor grade.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar
+from types import ModuleType
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
@@ -61,9 +61,11 @@ from fusion_arch.schemes.base import (
     Interval,
     IntervalMeansPlan,
     Output,
-    Record,
 )
 from fusion_arch.tuning import Tuning
+
+if TYPE_CHECKING:  # numba: the compiled module is imported on first use
+    from fusion_arch.schemes.compiled import SharedArguments
 
 _PARAMETERS = TOTAL_STATE.group("parameters")
 
@@ -184,20 +186,10 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
         return belief.mean[:, _PARAMETERS], variances
 
     # ------------------------------------------------------------ the compiled loop
-    def _compiled_run(
-        self,
-        gating: CompassGate,
-        belief: Belief,
-        inputs: NavInputs,
-        blocks: Sequence[slice],
-        decisions: CompassDecisions,
-        output: Output,
-        record: Record,
+    def _call_compiled_loop(
+        self, loops: ModuleType, shared: SharedArguments, belief: Belief
     ) -> tuple[np.ndarray, np.ndarray]:
         """:func:`fusion_arch.schemes.compiled.direct_filter_loop`."""
-        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
-
-        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
         wheels, gyro, accelerometer, compass = self.core_models
         extra = belief.extra
         (
@@ -245,7 +237,6 @@ class DirectFilter(IntervalMeansPlan, FilteringScheme):
             shared.records,
             LINEARISATION_RATE_TIME_CONSTANT_S,
         )
-        shared.finish(decisions)
         return healthy, hits
 
 

@@ -49,13 +49,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from fusion_arch.angles import wrap_angle
 from fusion_arch.filters.base import UpdateResult
-from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
@@ -80,9 +80,11 @@ from fusion_arch.schemes.base import (
     Interval,
     IntervalMeansPlan,
     Output,
-    Record,
 )
 from fusion_arch.tuning import Tuning
+
+if TYPE_CHECKING:  # numba: the compiled module is imported on first use
+    from fusion_arch.schemes.compiled import SharedArguments
 
 #: One state vector holding the fused position, the dead-reckoning filter (with its consider
 #: wheel calibration) and the inertial filter; no model couples the two filters.
@@ -121,6 +123,7 @@ PREFILTER_STATE = StateLayout(
         "parameters": ("s_left", "s_right", "s_track", "b_gyro", "b_compass", "b_acc_x"),
     },
 )
+
 _I = {name: i for i, name in enumerate(PREFILTER_STATE.names)}
 X, Y, V, W, TD, TDS, SL, SR, SD, TI, TIS, BG, BC, VI, BA = range(15)
 N = PREFILTER_STATE.size
@@ -408,20 +411,10 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
         return parameters, variances
 
     # ------------------------------------------------------------ the compiled loop
-    def _compiled_run(
-        self,
-        gating: CompassGate,
-        belief: Belief,
-        inputs: NavInputs,
-        blocks: Sequence[slice],
-        decisions: CompassDecisions,
-        output: Output,
-        record: Record,
+    def _call_compiled_loop(
+        self, loops: ModuleType, shared: SharedArguments, belief: Belief
     ) -> tuple[np.ndarray, np.ndarray]:
         """:func:`fusion_arch.schemes.compiled.direct_prefilter_loop`."""
-        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
-
-        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
         extra = belief.extra
         prior = extra["prior"]
         walk = self.tuning.random_walk()
@@ -464,7 +457,6 @@ class DirectPrefilter(IntervalMeansPlan, FilteringScheme):
             shared.outputs,
             shared.records,
         )
-        shared.finish(decisions)
         return healthy, hits
 
 

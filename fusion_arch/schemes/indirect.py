@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Sequence
-from typing import ClassVar
+from types import ModuleType
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from fusion_arch.filters.gating import CompassDecisions
 from fusion_arch.gating import CompassGate
 from fusion_arch.jit import contiguous
 from fusion_arch.log import SensorLog
@@ -58,9 +58,11 @@ from fusion_arch.schemes.base import (
     FilterSettings,
     Interval,
     Output,
-    Record,
 )
 from fusion_arch.tuning import Tuning
+
+if TYPE_CHECKING:  # numba: the compiled module is imported on first use
+    from fusion_arch.schemes.compiled import SharedArguments
 
 #: columns of the parameter errors in the error state (PARAMETER_NAMES order)
 PARAMETER_COLUMNS = ERROR_STATE.group("parameters")
@@ -189,23 +191,13 @@ class IndirectScheme(FilteringScheme):
         return np.diagonal(belief.covariance, axis1=1, axis2=2)[:, PARAMETER_COLUMNS]
 
     # ------------------------------------------------------------ the compiled loop
-    def _compiled_run(
-        self,
-        gating: CompassGate,
-        belief: Belief,
-        inputs: NavInputs,
-        blocks: Sequence[slice],
-        decisions: CompassDecisions,
-        output: Output,
-        record: Record,
+    def _call_compiled_loop(
+        self, loops: ModuleType, shared: SharedArguments, belief: Belief
     ) -> tuple[np.ndarray, np.ndarray]:
         """:func:`fusion_arch.schemes.compiled.indirect_feedback_loop`: feedback, in the
         right-invariant coordinates where :attr:`invariant_loop`, or feed-forward where the
         scheme propagates its error mean (:attr:`propagates_error_mean`) instead of feeding it
         back."""
-        from fusion_arch.schemes import compiled as loops  # numba: loaded on first use
-
-        shared = loops.SharedArguments.of(self, gating, inputs, blocks, decisions, output, record)
         velocity, rate, compass = self.core_models
         noise = self.transition.noise
         extra = belief.extra
@@ -268,7 +260,6 @@ class IndirectScheme(FilteringScheme):
         )
         if not inside:
             raise ValueError("pose queries must lie inside the nav block")
-        shared.finish(decisions)
         return healthy, hits
 
 
