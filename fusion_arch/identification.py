@@ -79,20 +79,24 @@ Methods (T: a stream's median sample period [s]):
   The gyro's own scale error (1–2 %) is absorbed in this ratio.
 * **Compass** (with a gyro): the disagreement d(t) = compass − (initial heading + ∫ corrected
   gyro), unwrapped. White compass noise: consecutive differences have variance 2σ_c² + N²Δt, so
-  σ_c² = (robust var(Δd) − N²Δt)/2. Disturbance: the structure function D(τ), the variance of
-  d(t+τ) − d(t), grows with τ while the disturbance decorrelates and saturates at its time
-  scale τ_d,
-  taken where D first reaches 90 % of its largest value; the compass-bias random walk that
-  reaches that disagreement in τ_d is q = √((D(τ_d) − 2σ_c² − N²τ_d)/τ_d) [rad/√s]. A magnetic
-  deflection is bounded, so b_compass is a first-order Gauss–Markov process
-  (``parameter_correlation_time_s['b_compass']``; the coloured compass disturbance of issue 9)
-  whose structure function 2σ_d²(1 − e^(−τ/T)) reaches 90 % of its plateau at τ_d:
-  T = τ_d / ln 10, σ_d² = (D(τ_d) − 2σ_c² − N²τ_d)/(2·0.9), driving density
-  q_GM = σ_d·√(2/T) (``parameter_random_walk['b_compass']``); on a log too short to show the
-  plateau, τ_d is the longest lag and the process reverts over about that time. The
-  prior of b_compass: mean −median d over the first ``compass_bias_window_s`` (mounting,
-  declination and the frame's heading offset), std the robust spread of d, at least
-  ``compass_bias_std_min_rad``.
+  σ_c² = (robust var(Δd) − N²Δt)/2. Everything slower is in the structure function D(τ), the
+  variance of d(t+τ) − d(t) over lags up to a quarter of the span, which holds two kinds of
+  source (:func:`heading_disagreement_terms`): the gyro's, which grow without bound — the bias
+  the constant correction missed (β²τ²) and the bias random walk (K²τ³/3) — and the compass's
+  own disturbance, which saturates: a magnetic deflection is bounded, so b_compass is a
+  first-order Gauss–Markov process (``parameter_correlation_time_s['b_compass']``; the coloured
+  compass disturbance of issue 9) with structure function 2σ_d²(1 − e^(−τ/T)) and driving
+  density q_GM = σ_d·√(2/T) (``parameter_random_walk['b_compass']``). The three are fitted
+  together; with no saturating part the compass gets no Gauss–Markov state. The gyro's bias
+  walk becomes the larger of the standstill figure and what the disagreement shows
+  (:meth:`HeadingDisagreement.gyro_walk_bound`): standstills seldom last long enough for the
+  Allan slope +½, and the compass watches the gyro for the whole log. Read as one saturating
+  disturbance, as before, a drifting gyro (5e-5 rad/s/√s on ``parking_lot_tour`` with the
+  parked cars removed, a clean compass) was taken for a compass bias of 5–10° wandering over a
+  minute; the filters let the compass go and followed the gyro (indirect_feedback position RMSE
+  1.60 m against the truth, 4 runs; 0.52 m with the fit). The prior of b_compass: mean
+  −median d over the first ``compass_bias_window_s`` (mounting, declination and the frame's
+  heading offset), std the robust spread of d, at least ``compass_bias_std_min_rad``.
   D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², the squared median absolute
   deviation about zero (Hampel 1974, JASA 69: 383–393; the variance itself for Gaussian
   increments, so a stationary disturbance gets the same figure as from the mean). Magnetic
@@ -100,8 +104,8 @@ Methods (T: a stream's median sample period [s]):
   between — and the mean of squares is then the few disturbed stretches': on
   ``parking_lot_tour`` (runs 0–2) it sized σ_d at 10.5–12.5° with T = 31–63 s, and the filters'
   heading followed the gyro's drift between the cars. The median sizes the process on the
-  typical stretch (6.2–9.6°, T = 63 s); the deflections beyond it are what the compass gate and
-  the Gauss–Markov state meet.
+  typical stretch; the deflections beyond it are what the compass gate and the Gauss–Markov
+  state meet.
 """
 
 from __future__ import annotations
@@ -367,6 +371,89 @@ def structure_walk(
     return float(np.sqrt(max(excess, 0.0) / tau_d)), tau_d
 
 
+@dataclass(frozen=True)
+class HeadingDisagreement:
+    """The terms of the compass − integrated-gyro disagreement's structure function
+    (:func:`heading_disagreement_terms`): ``residual_bias`` β [rad/s], the gyro bias the
+    constant correction missed on average; ``gyro_walk`` K [rad/s/√s], the gyro's bias random
+    walk; ``disturbance_std`` σ_d [rad] and ``correlation_s`` T [s] of the compass's
+    Gauss–Markov disturbance (σ_d = 0: none); ``span_s`` [s] the span of d(t); ``lags`` where
+    D(τ) was read (0: too short)."""
+
+    residual_bias: float
+    gyro_walk: float
+    disturbance_std: float
+    correlation_s: float
+    span_s: float
+    lags: int
+
+    def gyro_walk_bound(self, bias_prior_std: float) -> float:
+        """K [rad/s/√s] the log shows at least: the τ³ term's K, or the walk that explains the
+        residual bias beyond the start bias's own uncertainty σ_b0 (a random walk from the start
+        is off by K²t on average, K²·S/2 over the span S: E β² = σ_b0² + K²S/2). One 10-minute
+        path shows K to a factor of about 3 either way (tests/test_identification.py); the
+        larger of the two figures seldom falls below 0.6 K, where each alone often reads 0."""
+        if self.span_s <= 0:
+            return self.gyro_walk
+        excess = max(self.residual_bias**2 - bias_prior_std**2, 0.0)
+        return max(self.gyro_walk, float(np.sqrt(excess / (self.span_s / 2.0))))
+
+
+def heading_disagreement_terms(
+    t: np.ndarray, d: np.ndarray, white_var: float, white_density2: float
+) -> HeadingDisagreement:
+    """Split the structure function of d(t) = compass − integrated gyro into its sources.
+
+    d(t+τ) − d(t) holds the compass's white noise (2σ_c²), the gyro's angle random walk (N²τ),
+    the gyro bias the correction missed (β·τ, variance β²τ², β² averaged over the log), the gyro's
+    bias random walk (∫₀^τ K·W(u) du, variance K²τ³/3; Maybeck 1979, *Stochastic Models,
+    Estimation and Control* vol. 1, §4.6) and the compass's own slow disturbance, a first-order
+    Gauss–Markov process (2σ_d²(1 − e^(−τ/T))). So
+
+        D(τ) − 2σ_c² − N²τ = β²·τ² + K²·τ³/3 + σ_d²·2(1 − e^(−τ/T)),
+
+    fitted with non-negative coefficients (scipy.optimize.nnls) in relative terms (each lag's
+    row divided by D(τ), which spans decades) for each T on a log grid from the sample period to
+    half the span; the T of the smallest residual is kept. The gyro's terms grow without bound
+    and the disturbance's saturates, which is what separates them: read as one saturating
+    disturbance (:func:`structure_walk`), a drifting gyro's τ³ growth was taken for a compass
+    bias of 5–10° wandering over a minute (``parking_lot_tour`` without parked cars, whose
+    compass has no disturbance at all), and the filters let the compass go and followed the gyro.
+    D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², as in :func:`structure_walk`."""
+    from scipy.optimize import nnls
+
+    period = _period(t)
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    none = HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), span, 0)
+    if not (np.isfinite(period) and period > 0) or t.size < 5 or span <= 4.0 * period:
+        return none
+    lags = np.unique(np.round(np.logspace(0.0, np.log10(span / 4.0 / period), 30)))
+    lags = lags[(lags >= 1) & (lags < t.size)].astype(np.int64)
+    if lags.size < 4:
+        return none
+    structure = np.array([(MAD_TO_STD * np.median(np.abs(d[m:] - d[:-m]))) ** 2 for m in lags])
+    tau = lags * period
+    weight = 1.0 / np.maximum(structure, 1e-30)
+    target = (structure - 2.0 * white_var - white_density2 * tau) * weight
+    growing = np.stack([tau**2, tau**3 / 3.0], axis=1) * weight[:, None]
+    best: tuple[float, np.ndarray, float] | None = None
+    for correlation in np.logspace(np.log10(period), np.log10(span / 2.0), 40):
+        saturating = 2.0 * -np.expm1(-tau / correlation) * weight
+        coefficients, residual = nnls(np.column_stack([growing, saturating]), target)
+        if best is None or residual < best[0]:
+            best = (float(residual), coefficients, float(correlation))
+    assert best is not None
+    _, (bias2, walk2, disturbance2), correlation = best
+    return HeadingDisagreement(
+        residual_bias=float(np.sqrt(bias2)),
+        gyro_walk=float(np.sqrt(walk2)),
+        disturbance_std=float(np.sqrt(disturbance2)),
+        correlation_s=correlation if disturbance2 > 0 else float("nan"),
+        span_s=span,
+        lags=int(lags.size),
+    )
+
+
 # ---------------------------------------------------------------------------- identification
 def identify_tuning(
     log: SensorLog,
@@ -588,37 +675,53 @@ def identify_tuning(
         compass = log.streams["compass"]
         period = _period(compass.t)
         if log.has("gyro"):
-            sigma_c, q, tau_d, mean_d, spread = _compass_vs_gyro(log, gyro_bias, gyro_n, s)
+            sigma_c, terms, mean_d, spread = _compass_vs_gyro(log, gyro_bias, gyro_n, s)
             notes["compass_std_rad"] = "consecutive differences of compass − integrated gyro"
-            notes["compass_bias_walk_rad_per_sqrt_s"] = (
-                f"robust structure function of compass − integrated gyro, saturating at {tau_d:.3g} s"
+            notes["compass_disturbance_std_rad"] = (
+                "robust structure function of compass − integrated gyro, its saturating part"
+                " (the growing parts are the gyro's)"
             )
         else:
             heading = np.unwrap(np.asarray(compass.values[0, :, 0], dtype=float))
-            sigma_c, q, tau_d, mean_d, spread = (
+            sigma_c, terms, mean_d, spread = (
                 robust_white_std(heading),
-                0.0,
-                float("nan"),
+                HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), 0.0, 0),
                 0.0,
                 s.compass_bias_std_min_rad,
             )
             notes["compass_std_rad"] = "no gyro: robust second differences of the heading"
+        q = 0.0
+        if terms.disturbance_std > 0 and np.isfinite(terms.correlation_s):
+            q = terms.disturbance_std * float(np.sqrt(2.0 / terms.correlation_s))
+            walk["b_compass"] = q
+            correlation["b_compass"] = terms.correlation_s
+            figures["compass_disturbance_time_s"] = terms.correlation_s
+            notes["compass_bias_walk_rad_per_sqrt_s"] = (
+                f"Gauss–Markov driving density σ_d·√(2/T), T = {terms.correlation_s:.3g} s"
+            )
         noise["compass"] = _white_spec(period, [sigma_c], [q])
         priors["b_compass"] = ParameterPrior(-mean_d, max(spread, s.compass_bias_std_min_rad))
-        if q > 0 and np.isfinite(tau_d) and tau_d > 0:
-            correlation_s, q = _gauss_markov_from_plateau(q, tau_d)
-            walk["b_compass"] = q
-            correlation["b_compass"] = correlation_s
-            notes["compass_bias_walk_rad_per_sqrt_s"] += (
-                f"; Gauss–Markov, correlation time {correlation_s:.3g} s"
+        gyro_walk = terms.gyro_walk_bound(priors["b_gyro"].std) if "b_gyro" in priors else 0.0
+        if "b_gyro" in walk and gyro_walk > walk["b_gyro"]:
+            # the compass sees the gyro's bias walk over the whole log, where standstills
+            # seldom last long enough to show it (Allan slope +½)
+            walk["b_gyro"] = gyro_walk
+            gyro_noise = noise["gyro"]
+            noise["gyro"] = _white_spec(
+                gyro_noise.sample_period_s, list(gyro_noise.per_sample_std), [gyro_walk]
             )
-        elif q > 0:
-            walk["b_compass"] = float(q)
+            figures["gyro_bias_walk_rad_per_s_per_sqrt_s"] = gyro_walk
+            notes["gyro_bias_walk_rad_per_s_per_sqrt_s"] = (
+                "compass − integrated gyro: its τ³ growth, or the walk its residual bias needs"
+                " (larger than the standstill figure)"
+            )
         figures.update(
             compass_std_rad=sigma_c,
             compass_bias_walk_rad_per_sqrt_s=q,
-            compass_disturbance_time_s=tau_d,
+            compass_disturbance_std_rad=terms.disturbance_std,
             compass_offset_rad=mean_d,
+            gyro_walk_from_compass_rad_per_s_per_sqrt_s=gyro_walk,
+            gyro_residual_bias_rad_per_s=terms.residual_bias,
         )
 
     tuning = Tuning(
@@ -629,14 +732,6 @@ def identify_tuning(
         parameter_correlation_time_s=correlation,
     )
     return Identification(tuning=tuning, figures=figures, notes=notes)
-
-
-def _gauss_markov_from_plateau(q_walk: float, tau_d: float) -> tuple[float, float]:
-    """(T [s], q_GM [unit/√s]) of the Gauss–Markov process whose structure function reaches 90 %
-    of its plateau at ``tau_d`` with the excess q_walk²·τ_d there (module doc, compass)."""
-    correlation_s = tau_d / np.log(10.0)
-    variance = q_walk**2 * tau_d / (2.0 * 0.9)
-    return float(correlation_s), float(np.sqrt(variance * 2.0 / correlation_s))
 
 
 def _white_spec(period: float, std: list[float], walk: list[float]) -> NoiseSpec:
@@ -820,8 +915,9 @@ def _accel_moving_std(
 
 def _compass_vs_gyro(
     log: SensorLog, gyro_bias: float, gyro_n: float, s: IdentificationSettings
-) -> tuple[float, float, float, float, float]:
-    """(σ_c [rad], q [rad/√s], τ_d [s], offset [rad], spread [rad]) of compass − ∫ gyro."""
+) -> tuple[float, HeadingDisagreement, float, float]:
+    """(σ_c [rad], the structure function's terms, offset [rad], spread [rad]) of
+    compass − ∫ gyro."""
     compass, gyro = log.streams["compass"], log.streams["gyro"]
     tg = np.asarray(gyro.t, dtype=float)
     rate = np.nan_to_num(np.asarray(gyro.values[0, :, 0], dtype=float) - gyro_bias)
@@ -833,7 +929,8 @@ def _compass_vs_gyro(
     keep = np.isfinite(raw) & (tc >= tg[0]) & (tc <= tg[-1])
     tc, raw = tc[keep], raw[keep]
     if tc.size < 5:
-        return float("nan"), 0.0, float("nan"), 0.0, s.compass_bias_std_min_rad
+        none = HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), 0.0, 0)
+        return float("nan"), none, 0.0, s.compass_bias_std_min_rad
     d = np.unwrap(raw - np.interp(tc, tg, heading_g))
     period = _period(tc)
     dd = np.diff(d)
@@ -843,5 +940,4 @@ def _compass_vs_gyro(
     early = tc <= tc[0] + s.compass_bias_window_s
     offset = float(np.median(d[early]))
     spread = float(MAD_TO_STD * np.median(np.abs(d - np.median(d))))
-    q, tau_d = structure_walk(tc, d, sigma_c**2, n2, robust=True)
-    return sigma_c, q, tau_d, offset, spread
+    return sigma_c, heading_disagreement_terms(tc, d, sigma_c**2, n2), offset, spread
