@@ -403,6 +403,81 @@ def finite_beliefs(mean: np.ndarray, covariance: np.ndarray, tolerance: float) -
 
 
 @compiled
+def _core_conditioned(
+    innovation: np.ndarray,
+    jacobian: np.ndarray,
+    variance: np.ndarray,
+    valid: np.ndarray,
+    columns: np.ndarray,
+    covariance: np.ndarray,
+    k: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """((c,) innovation, (c,) its variance) of run ``k``'s rows ``columns`` given its other
+    valid rows (``filters.gating.core_conditioned_compass``, the reference): with U = H_c P hᵀ
+    per gated row and S_c = H_c P H_cᵀ + R_c, ν' = ν − Uᵀ S_c⁻¹ y_c and
+    s' = h P hᵀ + r − Uᵀ S_c⁻¹ U."""
+    rows, n = jacobian.shape[1], jacobian.shape[2]
+    count = columns.shape[0]
+    gated = np.zeros(rows, dtype=np.bool_)
+    for i in range(count):
+        gated[columns[i]] = True
+    core = np.empty(rows, dtype=np.intp)
+    m = 0
+    for row in range(rows):
+        if not gated[row] and valid[k, row]:
+            core[m] = row
+            m += 1
+    ph = np.zeros((n, m + count))  # P H_cᵀ and P hᵀ of the gated rows
+    for a in range(n):
+        for j in range(m + count):
+            row = core[j] if j < m else columns[j - m]
+            total = 0.0
+            for b in range(n):
+                hb = jacobian[k, row, b]
+                if hb != 0.0:
+                    total += covariance[k, a, b] * hb
+            ph[a, j] = total
+    # HPH over core and gated rows: block [[S_c, U], [Uᵀ, h P hᵀ]]
+    hph = np.zeros((m + count, m + count))
+    for i in range(m + count):
+        row = core[i] if i < m else columns[i - m]
+        for j in range(m + count):
+            total = 0.0
+            for a in range(n):
+                ha = jacobian[k, row, a]
+                if ha != 0.0:
+                    total += ha * ph[a, j]
+            hph[i, j] = total
+    nu = np.empty(count)
+    s = np.empty(count)
+    for i in range(count):
+        nu[i] = innovation[k, columns[i]]
+        s[i] = hph[m + i, m + i] + variance[k, columns[i]]
+    if m == 0:
+        return nu, s
+    sc = np.empty((m, m))
+    rhs = np.empty((m, count + 1))
+    for i in range(m):
+        for j in range(m):
+            sc[i, j] = hph[i, j]
+        sc[i, i] += variance[k, core[i]]
+        for j in range(count):
+            rhs[i, j] = hph[i, m + j]
+        rhs[i, count] = innovation[k, core[i]]
+    _solve_in_place(sc, rhs)  # S_c⁻¹ [U, y_c]
+    for j in range(count):
+        shift = 0.0
+        reduction = 0.0
+        for i in range(m):
+            u = hph[i, m + j]
+            shift += u * rhs[i, count]
+            reduction += u * rhs[i, j]
+        nu[j] -= shift
+        s[j] -= reduction
+    return nu, s
+
+
+@compiled
 def gate_rows(
     innovation: np.ndarray,
     jacobian: np.ndarray,
@@ -415,29 +490,24 @@ def gate_rows(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(accept (K, c), innovation, jacobian, valid) of ``filters.gating.gate_compass_rows`` (its
     numpy route the reference): the rows ``columns`` (c,) of the (K, m) rows are accepted where
-    valid, ``field_ok`` (K, c) and — for ``threshold`` ≥ 0 — ν² ≤ threshold · (h P hᵀ + r) with
-    P ``covariance`` (K, n, n); the returned copies have every rejected row zeroed and invalid."""
+    valid, ``field_ok`` (K, c) and — for ``threshold`` ≥ 0 — ν'² ≤ threshold · s', the row's
+    innovation and variance given the interval's other valid rows (:func:`_core_conditioned`,
+    P ``covariance`` (K, n, n) the prior); the returned copies have every rejected row zeroed
+    and invalid."""
     runs = innovation.shape[0]
-    n = jacobian.shape[2]
     count = columns.shape[0]
     y = innovation.copy()
     h = jacobian.copy()
     ok = valid.copy()
     accept = np.zeros((runs, count), dtype=np.bool_)
     for k in range(runs):
+        if threshold >= 0.0:
+            nu, s = _core_conditioned(innovation, jacobian, variance, valid, columns, covariance, k)
         for i in range(count):
             row = columns[i]
             passed = valid[k, row] and field_ok[k, i]
             if passed and threshold >= 0.0:
-                s = variance[k, row]
-                for a in range(n):
-                    ha = jacobian[k, row, a]
-                    if ha != 0.0:
-                        ph = 0.0
-                        for b in range(n):
-                            ph += covariance[k, a, b] * jacobian[k, row, b]
-                        s += ha * ph
-                passed = innovation[k, row] ** 2 <= threshold * s
+                passed = nu[i] ** 2 <= threshold * s[i]
             accept[k, i] = passed
             if not passed:
                 y[k, row] = 0.0

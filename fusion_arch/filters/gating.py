@@ -4,10 +4,18 @@ The magnetometer criteria of a :class:`~fusion_arch.gating.CompassGate` (field s
 inclination, minimum healthy time) are decided once per log, per compass sample
 (:class:`CompassDecisions`). At each update the rows named ``"compass"`` of whatever measurement
 model produced them are accepted only where the sample is available, its magnetometer tests
-passed and — if the gate has one — the χ²(1) innovation gate ν²/S ≤ χ²₁(p) holds, with
-S = h P hᵀ + r the prior innovation variance of that row alone (Bar-Shalom, Li & Kirubarajan 2001
-§5.4). Rejected rows are zeroed (no information) and every decision is recorded, so its
-precision and recall can be scored against the truth disturbance flags.
+passed and — if the gate has one — the χ²(1) innovation gate ν'²/s' ≤ χ²₁(p) holds
+(Bar-Shalom, Li & Kirubarajan 2001 §5.4), where ν' and s' are the row's innovation and its
+variance given the interval's other rows (:func:`core_conditioned_compass`): what a sequential
+update meets when it reaches the compass row after the wheel, gyro and accelerometer rows. Each
+compass row is gated alone against that, not against the other compass rows. Against the prior
+alone, the direct filter's gate was as wide as its heading is uncertain before the gyro row has
+told it the interval's rate: at 10 Hz the last compass sample of an interval met a std of 1.8°
+where the gyro leaves 0.76°, and the filter followed a parked van's 30° AHRS deflection by
+creeping (held-out-like run 0: ATE 3.78 m against the truth, 1.57 m gated on the conditioned
+innovation). Schemes whose navigation integrates the gyro are barely affected (their other rows
+hardly inform the heading). Rejected rows are zeroed (no information) and every decision is
+recorded, so its precision and recall can be scored against the truth disturbance flags.
 """
 
 from __future__ import annotations
@@ -79,12 +87,37 @@ def gate_compass_rows(
     index = sample_index[rows.sample[columns]]
     if compiled:
         return _gate_compiled(rows, covariance, decisions, index, gate, columns)
-    h = rows.jacobian[:, columns]
-    variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, columns]
+    innovation, variance = core_conditioned_compass(rows, covariance, columns)
     accept = rows.valid[:, columns] & decisions.field_ok[:, index]
-    accept &= innovation_gate(rows.innovation[:, columns], variance, gate.chi2_probability)
+    accept &= innovation_gate(innovation, variance, gate.chi2_probability)
     decisions.accepted[:, index] = accept
     return rows.keep(accept, columns)
+
+
+def core_conditioned_compass(
+    rows: MeasurementRows, covariance: np.ndarray, columns: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """((K, c) innovation, (K, c) its variance) of each compass row given the interval's other
+    rows: the innovation a sequential update meets when it reaches that row after the core rows,
+    ν' = ν − h K_c y_c, s' = h (P − K_c H_c P) hᵀ + r, K_c = P H_cᵀ (H_c P H_cᵀ + R_c)⁻¹."""
+    core = np.setdiff1d(np.arange(rows.innovation.shape[1]), columns)
+    h = rows.jacobian[:, columns]
+    if core.size == 0:
+        variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, columns]
+        return rows.innovation[:, columns], variance
+    hc = rows.jacobian[:, core]
+    valid = rows.valid[:, core]
+    hc = np.where(valid[..., None], hc, 0.0)
+    yc = np.where(valid, rows.innovation[:, core], 0.0)
+    rc = np.where(valid, rows.variance[:, core], 1.0)
+    ph = np.einsum("knm,kcm->knc", covariance, hc)
+    sc = np.einsum("kcn,knd->kcd", hc, ph) + rc[:, :, None] * np.eye(core.size)
+    gain = np.linalg.solve(sc, np.swapaxes(ph, 1, 2))  # (K, m_c, n): S_c⁻¹ H_c P
+    shift = np.einsum("kcn,kc->kn", gain, yc)  # P H_cᵀ S_c⁻¹ y_c, the core rows' δx
+    conditioned = covariance - np.einsum("knc,kcm->knm", ph, gain)
+    innovation = rows.innovation[:, columns] - np.einsum("kcn,kn->kc", h, shift)
+    variance = np.einsum("kcn,knm,kcm->kc", h, conditioned, h) + rows.variance[:, columns]
+    return innovation, variance
 
 
 def _gate_compiled(

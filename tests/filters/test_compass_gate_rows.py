@@ -77,3 +77,68 @@ def test_rows_without_compass_pass_unchanged() -> None:
     rows, covariance, field_ok, index = _problem(4, compass=0)
     gate = CompassGate(name="test", chi2_probability=0.99)
     assert gate_compass_rows(rows, covariance, _decisions(field_ok), index, gate) is rows
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_gate_meets_each_compass_row_as_a_sequential_update_reaches_it(seed) -> None:
+    """The gated innovation and variance of a compass row are those a Kalman update with the
+    interval's other valid rows leaves for it (filterpy's update as the reference): ν − h δx⁺
+    and h P⁺ hᵀ + r, δx⁺ and P⁺ after the core rows from a zero error mean."""
+    from filterpy.kalman import KalmanFilter
+
+    from fusion_arch.filters.gating import core_conditioned_compass
+
+    rows, covariance, _, _ = _problem(seed)
+    columns = np.flatnonzero(np.array([n == "compass" for n in rows.names]))
+    innovation, variance = core_conditioned_compass(rows, covariance, columns)
+    n = covariance.shape[1]
+    for k in range(covariance.shape[0]):
+        core = [i for i in range(len(rows.names)) if i not in columns and rows.valid[k, i]]
+        kf = KalmanFilter(dim_x=n, dim_z=max(len(core), 1))
+        kf.x = np.zeros((n, 1))
+        kf.P = covariance[k].copy()
+        if core:
+            kf.update(
+                rows.innovation[k, core][:, None],
+                R=np.diag(rows.variance[k, core]),
+                H=rows.jacobian[k, core],
+            )
+        h = rows.jacobian[k, columns]
+        want_innovation = rows.innovation[k, columns] - h @ kf.x[:, 0]
+        want_variance = np.einsum("cn,nm,cm->c", h, kf.P, h) + rows.variance[k, columns]
+        np.testing.assert_allclose(innovation[k], want_innovation, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(variance[k], want_variance, rtol=1e-9, atol=1e-15)
+
+
+def test_a_direct_filter_gate_is_as_tight_as_its_gyro_makes_the_heading() -> None:
+    """A heading whose rate is the gyro's measurement in the same update (the direct filter's ω
+    state): against the prior the compass innovation's std grows with the time into the
+    interval; given the gyro row it is the heading's own — the gate tightens by that much."""
+    dt = 0.1
+    # state (θ_start, ω); compass at 0.3 Δt, 0.6 Δt, 0.9 Δt into the interval: θ_start + ω·t
+    prior = np.diag([np.radians(1.0) ** 2, 0.3**2])  # ω a random walk, not yet measured
+    times = np.array([0.3, 0.6, 0.9]) * dt
+    names = ("angular_rate", "compass", "compass", "compass")
+    jacobian = np.array([[[0.0, 1.0], *[[1.0, t] for t in times]]])
+    variance = np.array([[1e-6, *([np.radians(0.5) ** 2] * 3)]])
+    rows = MeasurementRows.build(
+        np.zeros((1, 4)),
+        jacobian,
+        variance,
+        np.ones((1, 4), dtype=bool),
+        names,
+        sample=np.array([-1, 0, 1, 2]),
+    )
+    from fusion_arch.filters.gating import core_conditioned_compass
+
+    columns = np.array([1, 2, 3])
+    _, conditioned = core_conditioned_compass(rows, prior[None], columns)
+    prior_variance = (
+        np.einsum("cn,nm,cm->c", jacobian[0, 1:], prior, jacobian[0, 1:]) + variance[0, 1:]
+    )
+    assert np.all(np.diff(prior_variance) > 0)
+    np.testing.assert_allclose(
+        conditioned[0],
+        prior[0, 0] + variance[0, 1:] + times**2 * 1e-6 * prior[1, 1] / (prior[1, 1] + 1e-6),
+        rtol=1e-6,
+    )
