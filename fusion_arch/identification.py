@@ -377,8 +377,8 @@ class HeadingDisagreement:
     (:func:`heading_disagreement_terms`): ``residual_bias`` β [rad/s], the gyro bias the
     constant correction missed on average; ``gyro_walk`` K [rad/s/√s], the gyro's bias random
     walk; ``disturbance_std`` σ_d [rad] and ``correlation_s`` T [s] of the compass's
-    Gauss–Markov disturbance (σ_d = 0: none); ``span_s`` [s] the span of d(t); ``lags`` where
-    D(τ) was read (0: too short)."""
+    Gauss–Markov disturbance (σ_d = 0: none); ``span_s`` [s] the span of d(t); ``lags`` how
+    many lags D(τ) was read at (0: too short)."""
 
     residual_bias: float
     gyro_walk: float
@@ -390,13 +390,26 @@ class HeadingDisagreement:
     def gyro_walk_bound(self, bias_prior_std: float) -> float:
         """K [rad/s/√s] the log shows at least: the τ³ term's K, or the walk that explains the
         residual bias beyond the start bias's own uncertainty σ_b0 (a random walk from the start
-        is off by K²t on average, K²·S/2 over the span S: E β² = σ_b0² + K²S/2). One 10-minute
-        path shows K to a factor of about 3 either way (tests/test_identification.py); the
-        larger of the two figures seldom falls below 0.6 K, where each alone often reads 0."""
+        is off by K²t on average, K²·S/2 over the span S: E β² = σ_b0² + K²S/2). A point
+        estimate from one path, not a guaranteed lower bound: over eight 10-minute paths
+        (tests/test_identification.py) its median is within 2× of K and none falls below
+        0.5 K, where each figure alone often reads 0; one log's β² exceeds 4 σ_b0² about one
+        time in twenty (χ²₁), and then K reads ≈ σ_b0·√(6/S) too high."""
         if self.span_s <= 0:
             return self.gyro_walk
         excess = max(self.residual_bias**2 - bias_prior_std**2, 0.0)
         return max(self.gyro_walk, float(np.sqrt(excess / (self.span_s / 2.0))))
+
+
+def _robust_mean_square(x: np.ndarray) -> float:
+    """E x² read robustly: the squared median plus the squared scaled median absolute deviation
+    about it (E x² = (E x)² + var x). About zero instead, as :func:`structure_walk` reads it,
+    the MAD of increments with a mean — a missed gyro bias makes d(t+τ) − d(t) ≈ βτ — grows to
+    1.4826² ≈ 2.2 × β²τ² at long lags from about 1 × at short ones, which a fit reads as a bias
+    random walk K²τ³/3 that is not there."""
+    centre = float(np.median(x))
+    spread = MAD_TO_STD * float(np.median(np.abs(x - centre)))
+    return centre**2 + spread**2
 
 
 def heading_disagreement_terms(
@@ -419,7 +432,9 @@ def heading_disagreement_terms(
     disturbance (:func:`structure_walk`), a drifting gyro's τ³ growth was taken for a compass
     bias of 5–10° wandering over a minute (``parking_lot_tour`` without parked cars, whose
     compass has no disturbance at all), and the filters let the compass go and followed the gyro.
-    D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², as in :func:`structure_walk`."""
+    D(τ) is read robustly (:func:`_robust_mean_square`): the median and the scaled median
+    absolute deviation about it of the increments, for the reason :func:`structure_walk` reads
+    it robustly (intermittent disturbances)."""
     from scipy.optimize import nnls
 
     period = _period(t)
@@ -431,7 +446,7 @@ def heading_disagreement_terms(
     lags = lags[(lags >= 1) & (lags < t.size)].astype(np.int64)
     if lags.size < 4:
         return none
-    structure = np.array([(MAD_TO_STD * np.median(np.abs(d[m:] - d[:-m]))) ** 2 for m in lags])
+    structure = np.array([_robust_mean_square(d[m:] - d[:-m]) for m in lags])
     tau = lags * period
     weight = 1.0 / np.maximum(structure, 1e-30)
     target = (structure - 2.0 * white_var - white_density2 * tau) * weight

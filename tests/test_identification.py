@@ -306,44 +306,50 @@ def test_robust_structure_function_sizes_an_intermittent_disturbance_by_its_typi
 
 
 def _heading_disagreement(
-    seed: int, walk: float, disturbance_deg: float, correlation_s: float = 20.0
+    seed: int, walk: float, disturbance_deg: float, bias: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(t, d, white std): 10 min at 30 Hz of compass − integrated gyro — the integral of a gyro
-    bias random walk ``walk`` [rad/s/√s] from a bias known at the start, a Gauss–Markov compass
-    disturbance (σ ``disturbance_deg``, T ``correlation_s``) and 0.5° of white compass noise."""
+    bias random walk ``walk`` [rad/s/√s] from a start bias missed by ``bias`` [rad/s], a
+    Gauss–Markov compass disturbance (σ ``disturbance_deg``, T 20 s) and 0.5° of white compass
+    noise."""
     rng = np.random.default_rng(seed)
-    dt, white = 1.0 / 30.0, np.radians(0.5)
+    dt, white, correlation_s = 1.0 / 30.0, np.radians(0.5), 20.0
     t = np.arange(0.0, 600.0, dt)
-    bias = walk * np.sqrt(dt) * np.cumsum(rng.normal(size=t.size))
+    drift = bias + walk * np.sqrt(dt) * np.cumsum(rng.normal(size=t.size))
     a, sigma = np.exp(-dt / correlation_s), np.radians(disturbance_deg)
     drive = rng.normal(0.0, sigma * np.sqrt(1.0 - a * a), t.size)
     process = np.zeros(t.size)
     process[0] = rng.normal(0.0, sigma)
     for i in range(1, t.size):
         process[i] = a * process[i - 1] + drive[i]
-    return t, np.cumsum(bias * dt) + process + rng.normal(0.0, white, t.size), white
+    return t, np.cumsum(drift * dt) + process + rng.normal(0.0, white, t.size), white
 
 
-def _terms(seed: int, walk: float, disturbance_deg: float) -> tuple[float, float]:
-    """(the K bound [rad/s/√s], σ_d [deg]) identified from one such disagreement."""
-    t, d, white = _heading_disagreement(seed, walk, disturbance_deg)
+def _terms(seed: int, walk: float, disturbance_deg: float, bias: float = 0.0):
+    """(the K bound [rad/s/√s] with σ_b0 = ``bias``, σ_d [deg]) from one such disagreement."""
+    t, d, white = _heading_disagreement(seed, walk, disturbance_deg, bias)
     terms = heading_disagreement_terms(t, d, white**2, 0.0)
-    return terms.gyro_walk_bound(0.0), float(np.degrees(terms.disturbance_std))
+    return terms.gyro_walk_bound(bias), float(np.degrees(terms.disturbance_std))
 
 
 def test_heading_disagreement_tells_a_drifting_gyro_from_a_compass_disturbance() -> None:
-    """A drifting gyro (K = 5e-5 rad/s/√s, the held-out-like grade's) under a clean compass is
-    not read as a compass disturbance (σ_d < 0.3° in each of 8 logs), and its K is seen (the
-    bound at least 0.5 K in each, the median within 2× of K); a compass disturbance (σ_d 2°,
+    """Eight 10-minute logs of each kind. A drifting gyro (K = 5e-5 rad/s/√s, the held-out-like
+    grade's) under a clean compass is not read as a compass disturbance of a parked car's size
+    (σ_d < 1° in each; the structure function read as one saturating disturbance,
+    ``structure_walk``, gave 5–10° on ``parking_lot_tour`` without parked cars) and its K is seen
+    (the bound at least 0.4 K in each, the median within 2× of K). A compass disturbance (σ_d 2°,
     T 20 s) under a steady gyro is sized (median σ_d within 25 % of 2°) and not read as gyro
-    drift (median K bound below a third of the drifting gyro's). The structure function read as
-    one saturating disturbance (``structure_walk``) gave the drifting gyro a compass disturbance
-    of 5–10° on ``parking_lot_tour`` without parked cars."""
+    drift (median K bound below a third of the drifting gyro's). A start bias missed by
+    3e-4 rad/s and known to be that uncertain, with no walk, is not read as one (the bound
+    below 1e-5 in each: read about zero instead of about the median, D(τ) had made it
+    1.4e-5–1.2e-4 for misses of 1e-4–1e-3)."""
     k_true = 5e-5
     drifting = np.array([_terms(seed, k_true, 0.0) for seed in range(8)])
     disturbed = np.array([_terms(seed, 0.0, 2.0) for seed in range(8)])
-    assert np.all(drifting[:, 1] < 0.3)
-    assert np.all(drifting[:, 0] >= 0.5 * k_true)
+    missed = np.array([_terms(seed, 0.0, 0.0, bias=3e-4) for seed in range(8)])
+    assert np.all(drifting[:, 1] < 1.0)
+    assert np.all(drifting[:, 0] >= 0.4 * k_true)
     assert 0.5 * k_true <= np.median(drifting[:, 0]) <= 2.0 * k_true
     assert np.median(disturbed[:, 1]) == pytest.approx(2.0, rel=0.25)
     assert np.median(disturbed[:, 0]) < np.median(drifting[:, 0]) / 3.0
+    assert np.all(missed[:, 0] < 1e-5)

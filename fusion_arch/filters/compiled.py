@@ -193,7 +193,8 @@ def _exactly_symmetric(P: np.ndarray) -> bool:
 @compiled
 def _solve_in_place(A: np.ndarray, X: np.ndarray) -> None:
     """X ← A⁻¹ X for a small square A (m, m) and X (m, c), by Gaussian elimination with partial
-    pivoting (A is left upper triangular); a singular A gives non-finite values."""
+    pivoting (A is left upper triangular); a nearly singular A gives huge or non-finite values,
+    an exactly singular one (a zero pivot) raises ZeroDivisionError."""
     m, columns = X.shape
     for c in range(m):  # forward elimination
         pivot = c
@@ -413,7 +414,7 @@ def _core_conditioned(
     k: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     """((c,) innovation, (c,) its variance) of run ``k``'s rows ``columns`` given its other
-    valid rows (``filters.gating.core_conditioned_compass``, the reference): with U = H_c P hᵀ
+    valid rows that see a state (H ≠ 0) (``filters.gating.core_conditioned_compass``, the reference): with U = H_c P hᵀ
     per gated row and S_c = H_c P H_cᵀ + R_c, ν' = ν − Uᵀ S_c⁻¹ y_c and
     s' = h P hᵀ + r − Uᵀ S_c⁻¹ U."""
     rows, n = jacobian.shape[1], jacobian.shape[2]
@@ -425,8 +426,14 @@ def _core_conditioned(
     m = 0
     for row in range(rows):
         if not gated[row] and valid[k, row]:
-            core[m] = row
-            m += 1
+            sees = False
+            for a in range(n):
+                if jacobian[k, row, a] != 0.0:
+                    sees = True
+                    break
+            if sees:  # a row with H = 0 conditions nothing (and could make S_c singular)
+                core[m] = row
+                m += 1
     ph = np.zeros((n, m + count))  # P H_cᵀ and P hᵀ of the gated rows
     for a in range(n):
         for j in range(m + count):

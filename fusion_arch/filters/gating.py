@@ -106,7 +106,9 @@ def core_conditioned_compass(
         variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, columns]
         return rows.innovation[:, columns], variance
     hc = rows.jacobian[:, core]
-    valid = rows.valid[:, core]
+    # a row without data, or one that sees no state (H = 0: no information, and with r = 0 a
+    # singular S_c), conditions nothing
+    valid = rows.valid[:, core] & np.any(hc != 0.0, axis=2)
     hc = np.where(valid[..., None], hc, 0.0)
     yc = np.where(valid, rows.innovation[:, core], 0.0)
     rc = np.where(valid, rows.variance[:, core], 1.0)

@@ -148,7 +148,8 @@ def _compass_samples(m, compass, runs):
 @compiled
 def _gate_compass(y, h, r, ok, core_rows, P, c_field, samples, threshold, accepted):
     """The compass gate on the rows after ``core_rows`` (``filters.gating.gate_compass_rows``;
-    P the prior covariance, each compass row tested given the core rows), its decisions written into ``accepted`` (K, C) of the log at the
+    P the prior covariance, each compass row tested given the core rows), its
+    decisions written into ``accepted`` (K, C) of the log at the
     block's ``samples``; returns the rows (y, h, ok) with every rejected row zeroed and
     invalid."""
     runs, rows = y.shape

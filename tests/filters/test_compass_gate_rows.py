@@ -142,3 +142,32 @@ def test_a_direct_filter_gate_is_as_tight_as_its_gyro_makes_the_heading() -> Non
         prior[0, 0] + variance[0, 1:] + times**2 * 1e-6 * prior[1, 1] / (prior[1, 1] + 1e-6),
         rtol=1e-6,
     )
+
+
+def test_a_core_row_that_sees_no_state_conditions_nothing_in_either_route() -> None:
+    """A valid core row with H = 0 and r = 0 (a wheel that never moved, identified noise 0)
+    would make S_c singular: both routes leave it out, so the gate meets the compass rows as if
+    it were absent."""
+    rows, covariance, field_ok, index = _problem(4)
+    gate = CompassGate(name="test", chi2_probability=0.99)
+    jacobian = rows.jacobian.copy()
+    variance = rows.variance.copy()
+    valid = rows.valid.copy()
+    jacobian[:, 0] = 0.0
+    variance[:, 0] = 0.0
+    valid[:, 0] = True
+    blind = MeasurementRows.build(
+        rows.innovation, jacobian, variance, valid, rows.names, sample=rows.sample
+    )
+    absent_valid = valid.copy()
+    absent_valid[:, 0] = False
+    absent = MeasurementRows.build(
+        rows.innovation, jacobian, variance, absent_valid, rows.names, sample=rows.sample
+    )
+    results = []
+    for case, compiled in ((blind, True), (blind, False), (absent, False)):
+        decisions = _decisions(field_ok)
+        gate_compass_rows(case, covariance, decisions, index, gate, compiled=compiled)
+        results.append(decisions.accepted)
+    np.testing.assert_array_equal(results[0], results[2])
+    np.testing.assert_array_equal(results[1], results[2])
