@@ -94,7 +94,7 @@ Methods (T: a stream's median sample period [s]):
   disturbance, as before, a drifting gyro (5e-5 rad/s/√s on ``parking_lot_tour`` with the
   parked cars removed, a clean compass) was taken for a compass bias of 5–10° wandering over a
   minute; the filters let the compass go and followed the gyro (indirect_feedback position RMSE
-  1.60 m against the truth, 4 runs; 0.52 m with the fit). The prior of b_compass: mean
+  1.60 m against the truth, 4 runs; 0.57 m with the fit). The prior of b_compass: mean
   −median d over the first ``compass_bias_window_s`` (mounting, declination and the frame's
   heading offset), std the robust spread of d, at least ``compass_bias_std_min_rad``.
   D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², the squared median absolute

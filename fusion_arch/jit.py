@@ -16,7 +16,7 @@ cached machine code, and so are the kernels a kernel calls from another module (
 loops of :mod:`fusion_arch.schemes.compiled`). So a cache can outlive the code it was compiled
 from: after the compass gate of :mod:`fusion_arch.filters.compiled` changed, the cached loops of
 :mod:`fusion_arch.schemes.compiled` went on running the old gate (held-out-like direct filter,
-run 0: 3.78 m where the new code gives 1.57 m) until the cache files were deleted. Therefore
+run 0: 3.78 m where the new code gives 1.58 m) until the cache files were deleted. Therefore
 :func:`compiled` first checks, once per process, a digest of every source file of the package
 against the one the in-package cache was compiled from (:func:`refresh_cache`, a stamp file in
 ``fusion_arch/__pycache__``), and deletes the package's ``__pycache__/*.nbi``/``*.nbc`` files when

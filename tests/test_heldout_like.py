@@ -5,7 +5,7 @@ the 10-minute car-park tour, each identified from its own streams (``tuning=iden
 scored against its own simulated GPS, SE(2)-aligned, as a recorded log is. Indirect feedback with
 the compass-bias state must reach an ATE at least 30 % below odometry + integrated gyro's.
 Measured (``fusion-arch -m experiment=heldout_like sensors=ugv_heldout_drift
-scheme=indirect_feedback,odometry_gyro``): 1.87 m against 2.92 m (−36 %); 2.06 m (−29 %) while
+scheme=indirect_feedback,odometry_gyro``): 1.90 m against 2.92 m (−35 %); 2.06 m (−29 %) while
 identification read the drifting gyro's τ³ growth as a compass disturbance. The truth itself
 scores 1.73 m against this GPS (1 m white noise and a 0.8 m Gauss–Markov bias), the floor no
 estimate goes below.

@@ -435,50 +435,58 @@ def _core_conditioned(
                 core[m] = row
                 m += 1
     ph = np.zeros((n, m + count))  # P H_cᵀ and P hᵀ of the gated rows
-    for a in range(n):
-        for j in range(m + count):
-            row = core[j] if j < m else columns[j - m]
+    nonzero = np.empty(n, dtype=np.intp)
+    for j in range(m + count):
+        row = core[j] if j < m else columns[j - m]
+        used = 0
+        for b in range(n):  # the rows are sparse: a wheel row sees a few states
+            if jacobian[k, row, b] != 0.0:
+                nonzero[used] = b
+                used += 1
+        for a in range(n):
             total = 0.0
-            for b in range(n):
-                hb = jacobian[k, row, b]
-                if hb != 0.0:
-                    total += covariance[k, a, b] * hb
+            for e in range(used):
+                b = nonzero[e]
+                total += covariance[k, a, b] * jacobian[k, row, b]
             ph[a, j] = total
-    # HPH over core and gated rows: block [[S_c, U], [Uᵀ, h P hᵀ]]
-    hph = np.zeros((m + count, m + count))
-    for i in range(m + count):
-        row = core[i] if i < m else columns[i - m]
+    # of H P Hᵀ over core and gated rows [[S_c − R_c, U], [Uᵀ, h P hᵀ]]: S_c, U and the diagonal
+    nu = np.empty(count)
+    s = np.empty(count)
+    for i in range(count):
+        row = columns[i]
+        total = 0.0
+        for a in range(n):
+            ha = jacobian[k, row, a]
+            if ha != 0.0:
+                total += ha * ph[a, m + i]
+        nu[i] = innovation[k, row]
+        s[i] = total + variance[k, row]
+    if m == 0:
+        return nu, s
+    sc = np.empty((m, m))
+    rhs = np.empty((m, count + 1))
+    for i in range(m):
+        row = core[i]
         for j in range(m + count):
             total = 0.0
             for a in range(n):
                 ha = jacobian[k, row, a]
                 if ha != 0.0:
                     total += ha * ph[a, j]
-            hph[i, j] = total
-    nu = np.empty(count)
-    s = np.empty(count)
-    for i in range(count):
-        nu[i] = innovation[k, columns[i]]
-        s[i] = hph[m + i, m + i] + variance[k, columns[i]]
-    if m == 0:
-        return nu, s
-    sc = np.empty((m, m))
-    rhs = np.empty((m, count + 1))
-    for i in range(m):
-        for j in range(m):
-            sc[i, j] = hph[i, j]
-        sc[i, i] += variance[k, core[i]]
-        for j in range(count):
-            rhs[i, j] = hph[i, m + j]
-        rhs[i, count] = innovation[k, core[i]]
+            if j < m:
+                sc[i, j] = total
+            else:
+                rhs[i, j - m] = total
+        sc[i, i] += variance[k, row]
+        rhs[i, count] = innovation[k, row]
+    u = rhs[:, :count].copy()
     _solve_in_place(sc, rhs)  # S_c⁻¹ [U, y_c]
     for j in range(count):
         shift = 0.0
         reduction = 0.0
         for i in range(m):
-            u = hph[i, m + j]
-            shift += u * rhs[i, count]
-            reduction += u * rhs[i, j]
+            shift += u[i, j] * rhs[i, count]
+            reduction += u[i, j] * rhs[i, j]
         nu[j] -= shift
         s[j] -= reduction
     return nu, s

@@ -12,7 +12,7 @@ compass row is gated alone against that, not against the other compass rows. Aga
 alone, the direct filter's gate was as wide as its heading is uncertain before the gyro row has
 told it the interval's rate: at 10 Hz the last compass sample of an interval met a std of 1.8°
 where the gyro leaves 0.76°, and the filter followed a parked van's 30° AHRS deflection by
-creeping (held-out-like run 0: ATE 3.78 m against the truth, 1.57 m gated on the conditioned
+creeping (held-out-like run 0: ATE 3.78 m against the truth, 1.58 m gated on the conditioned
 innovation). Schemes whose navigation integrates the gyro are barely affected (their other rows
 hardly inform the heading). Rejected rows are zeroed (no information) and every decision is
 recorded, so its precision and recall can be scored against the truth disturbance flags.
