@@ -1,8 +1,9 @@
 # The noise a recorded log shows itself (fusion_arch/identification.py documents every method):
 # gyro / accelerometer bias and random walks from stationary segments (Allan deviation, IEEE Std
 # 952), encoder speed noise (white and gyro-consistent), effective track width from the gyro /
-# encoder yaw-rate ratio, compass noise and its disturbance random walk from its disagreement with
-# the integrated gyro. Uses only the log's sensors, never its truth or reference. On a simulation:
+# encoder yaw-rate ratio, compass noise and its Gauss–Markov disturbance from its disagreement with
+# the integrated gyro (told apart from the gyro's own drift, which raises the gyro's bias walk).
+# Uses only the log's sensors, never its truth or reference. On a simulation:
 # every Monte Carlo run is identified from its own streams without truth or reference (each run is
 # a log of its own robot, as a user identifies their own log); the job's run-0 tuning is the one
 # its meta.json records.
