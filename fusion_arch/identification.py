@@ -97,9 +97,10 @@ Methods (T: a stream's median sample period [s]):
   1.60 m against the truth, 4 runs; 0.57 m with the fit). The prior of b_compass: mean
   −median d over the first ``compass_bias_window_s`` (mounting, declination and the frame's
   heading offset), std the robust spread of d, at least ``compass_bias_std_min_rad``.
-  D(τ) is read robustly, (1.4826 · median |d(t+τ) − d(t)|)², the squared median absolute
-  deviation about zero (Hampel 1974, JASA 69: 383–393; the variance itself for Gaussian
-  increments, so a stationary disturbance gets the same figure as from the mean). Magnetic
+  D(τ) is read robustly: the squared median of the increments d(t+τ) − d(t) plus the squared
+  scaled median absolute deviation about it (Hampel 1974, JASA 69: 383–393; E x² itself for
+  Gaussian increments, so a stationary disturbance gets the same figure as from the mean, and
+  about the median, so a missed gyro bias's mean increment βτ is not inflated). Magnetic
   disturbances are intermittent — large beside a parked car or a steel door, nothing in
   between — and the mean of squares is then the few disturbed stretches': on
   ``parking_lot_tour`` (runs 0–2) it sized σ_d at 10.5–12.5° with T = 31–63 s, and the filters'
@@ -336,6 +337,13 @@ def _window_means(t: np.ndarray, x: np.ndarray, edges: np.ndarray) -> np.ndarray
         return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
 
 
+def _log_lags(span: float, period: float, samples: int, count: int) -> np.ndarray:
+    """Lags in samples, ``count`` log-spaced from one sample to a quarter of ``span`` [s] (at
+    least one period), fewer than ``samples``: where a structure function is read."""
+    lags = np.unique(np.round(np.logspace(0.0, np.log10(max(span / 4.0, period) / period), count)))
+    return lags[(lags >= 1) & (lags < samples)].astype(np.int64)
+
+
 def structure_walk(
     t: np.ndarray,
     d: np.ndarray,
@@ -355,8 +363,7 @@ def structure_walk(
     span = float(t[-1] - t[0])
     if not (np.isfinite(period) and period > 0) or t.size < 5:
         return 0.0, float("nan")
-    lags = np.unique(np.round(np.logspace(0.0, np.log10(max(span / 4.0, period) / period), 25)))
-    lags = lags[(lags >= 1) & (lags < t.size)].astype(np.int64)
+    lags = _log_lags(span, period, t.size, 25)
     if lags.size == 0:
         return 0.0, float("nan")
     if robust:
@@ -386,6 +393,11 @@ class HeadingDisagreement:
     correlation_s: float
     span_s: float
     lags: int
+
+    @classmethod
+    def none(cls, span_s: float = 0.0) -> HeadingDisagreement:
+        """No term read: a log too short, or without the streams to read it."""
+        return cls(0.0, 0.0, 0.0, float("nan"), span_s, 0)
 
     def gyro_walk_bound(self, bias_prior_std: float) -> float:
         """K [rad/s/√s] the log shows at least: the τ³ term's K, or the walk that explains the
@@ -439,11 +451,10 @@ def heading_disagreement_terms(
 
     period = _period(t)
     span = float(t[-1] - t[0]) if t.size else 0.0
-    none = HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), span, 0)
+    none = HeadingDisagreement.none(span)
     if not (np.isfinite(period) and period > 0) or t.size < 5 or span <= 4.0 * period:
         return none
-    lags = np.unique(np.round(np.logspace(0.0, np.log10(span / 4.0 / period), 30)))
-    lags = lags[(lags >= 1) & (lags < t.size)].astype(np.int64)
+    lags = _log_lags(span, period, t.size, 30)
     if lags.size < 4:
         return none
     structure = np.array([_robust_mean_square(d[m:] - d[:-m]) for m in lags])
@@ -700,7 +711,7 @@ def identify_tuning(
             heading = np.unwrap(np.asarray(compass.values[0, :, 0], dtype=float))
             sigma_c, terms, mean_d, spread = (
                 robust_white_std(heading),
-                HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), 0.0, 0),
+                HeadingDisagreement.none(),
                 0.0,
                 s.compass_bias_std_min_rad,
             )
@@ -944,8 +955,7 @@ def _compass_vs_gyro(
     keep = np.isfinite(raw) & (tc >= tg[0]) & (tc <= tg[-1])
     tc, raw = tc[keep], raw[keep]
     if tc.size < 5:
-        none = HeadingDisagreement(0.0, 0.0, 0.0, float("nan"), 0.0, 0)
-        return float("nan"), none, 0.0, s.compass_bias_std_min_rad
+        return float("nan"), HeadingDisagreement.none(), 0.0, s.compass_bias_std_min_rad
     d = np.unwrap(raw - np.interp(tc, tg, heading_g))
     period = _period(tc)
     dd = np.diff(d)

@@ -102,9 +102,22 @@ def core_conditioned_compass(
     ν' = ν − h K_c y_c, s' = h (P − K_c H_c P) hᵀ + r, K_c = P H_cᵀ (H_c P H_cᵀ + R_c)⁻¹."""
     core = np.setdiff1d(np.arange(rows.innovation.shape[1]), columns)
     h = rows.jacobian[:, columns]
-    if core.size == 0:
-        variance = np.einsum("kcn,knm,kcm->kc", h, covariance, h) + rows.variance[:, columns]
-        return rows.innovation[:, columns], variance
+    innovation, conditioned = rows.innovation[:, columns], covariance
+    if core.size:
+        innovation, conditioned = _given_core_rows(rows, covariance, core, columns, h)
+    variance = np.einsum("kcn,knm,kcm->kc", h, conditioned, h) + rows.variance[:, columns]
+    return innovation, variance
+
+
+def _given_core_rows(
+    rows: MeasurementRows,
+    covariance: np.ndarray,
+    core: np.ndarray,
+    columns: np.ndarray,
+    h: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """((K, c) innovation of the rows ``columns``, (K, n, n) covariance) after the ``core``
+    rows' update (:func:`core_conditioned_compass`); ``h`` (K, c, n) those rows' Jacobian."""
     hc = rows.jacobian[:, core]
     # a row without data, or one that sees no state (H = 0: no information, and with r = 0 a
     # singular S_c), conditions nothing
@@ -117,9 +130,7 @@ def core_conditioned_compass(
     gain = np.linalg.solve(sc, np.swapaxes(ph, 1, 2))  # (K, m_c, n): S_c⁻¹ H_c P
     shift = np.einsum("kcn,kc->kn", gain, yc)  # P H_cᵀ S_c⁻¹ y_c, the core rows' δx
     conditioned = covariance - np.einsum("knc,kcm->knm", ph, gain)
-    innovation = rows.innovation[:, columns] - np.einsum("kcn,kn->kc", h, shift)
-    variance = np.einsum("kcn,knm,kcm->kc", h, conditioned, h) + rows.variance[:, columns]
-    return innovation, variance
+    return rows.innovation[:, columns] - np.einsum("kcn,kn->kc", h, shift), conditioned
 
 
 def _gate_compiled(
